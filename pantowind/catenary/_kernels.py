@@ -100,11 +100,23 @@ def _bending_matrix(L, H):
             H[a, b] = H[b, a]
 
 
-@njit(cache=True)
+# Elements per batch of beam_internal_force: the scratch (2 x 12 x 64 doubles) stays in L1.
+_BEAM_BATCH = 64
+# Unsigned indices: numba skips its negative-index wraparound test (every index is >= 0 here).
+_U = np.uint64
+
+
+@njit(cache=True, error_model="numpy")
 def beam_internal_force(q, dofs, L0, EA, EI, gx, gw, out):
     """Add the elastic forces of all beam elements to ``out`` (n_dof,).
 
-    Written out by component (about a third faster than the loop form of ``beam_tangent``)."""
+    ``q`` (n_dof,) coordinates; ``dofs`` (n_e, 12), ``L0``, ``EA``, ``EI`` (n_e,) the elements
+    (any subset); ``gx``, ``gw`` the Gauss rule of the axial term on [0, 1]. Forces in N.
+
+    Elements go in batches of ``_BEAM_BATCH``, gathered into structure-of-arrays scratch so that
+    the Gauss-point arithmetic (square root and division included) vectorises across elements.
+    Every element's arithmetic is the same sequence of operations as element by element, and
+    ``out`` receives the contributions in element order, so the result is bitwise the same."""
     ng = gx.shape[0]
     A = np.empty((ng, 4))  # dS/dxi at the Gauss points (S2, S4 without their L0 factor)
     for ig in range(ng):
@@ -113,57 +125,75 @@ def beam_internal_force(q, dofs, L0, EA, EI, gx, gw, out):
         A[ig, 1] = 1.0 - 4.0 * xi + 3.0 * xi * xi
         A[ig, 2] = 6.0 * xi - 6.0 * xi * xi
         A[ig, 3] = 3.0 * xi * xi - 2.0 * xi
-    f = np.zeros(12)
-    x = np.empty(12)
-    for e in range(dofs.shape[0]):
-        L = L0[e]
-        iL = 1.0 / L
-        ea = EA[e]
-        for k in range(12):
-            x[k] = q[dofs[e, k]]
-            f[k] = 0.0
+    n_e = dofs.shape[0]
+    X = np.empty((12, _BEAM_BATCH))  # element coordinates, X[k, j] = q[dofs[e0 + j, k]]
+    F = np.empty((12, _BEAM_BATCH))  # element forces
+    inv_L = np.empty(_BEAM_BATCH)
+    for e0 in range(0, n_e, _BEAM_BATCH):
+        m = min(_BEAM_BATCH, n_e - e0)
+        for j in range(m):
+            e = _U(e0 + j)
+            for k in range(12):
+                X[_U(k), _U(j)] = q[_U(dofs[e, _U(k)])]
+            inv_L[_U(j)] = 1.0 / L0[e]
+        F[:, :] = 0.0
         # axial: int EA (1 - 1/|r'|) r' . dr'/de dchi
         for ig in range(ng):
-            a0 = A[ig, 0] * iL
-            a1 = A[ig, 1]
-            a2 = A[ig, 2] * iL
-            a3 = A[ig, 3]
-            g0 = a0 * x[0] + a1 * x[3] + a2 * x[6] + a3 * x[9]
-            g1 = a0 * x[1] + a1 * x[4] + a2 * x[7] + a3 * x[10]
-            g2 = a0 * x[2] + a1 * x[5] + a2 * x[8] + a3 * x[11]
-            nrm = np.sqrt(g0 * g0 + g1 * g1 + g2 * g2)
-            fac = gw[ig] * L * ea * (1.0 - 1.0 / nrm)
-            h0 = fac * g0
-            h1 = fac * g1
-            h2 = fac * g2
-            f[0] += a0 * h0
-            f[1] += a0 * h1
-            f[2] += a0 * h2
-            f[3] += a1 * h0
-            f[4] += a1 * h1
-            f[5] += a1 * h2
-            f[6] += a2 * h0
-            f[7] += a2 * h1
-            f[8] += a2 * h2
-            f[9] += a3 * h0
-            f[10] += a3 * h1
-            f[11] += a3 * h2
+            s0 = A[_U(ig), _U(0)]
+            a1 = A[_U(ig), _U(1)]
+            s2 = A[_U(ig), _U(2)]
+            a3 = A[_U(ig), _U(3)]
+            w = gw[_U(ig)]
+            for j in range(m):
+                uj = _U(j)
+                e = _U(e0 + j)
+                iL = inv_L[uj]
+                a0 = s0 * iL
+                a2 = s2 * iL
+                g0 = a0 * X[0, uj] + a1 * X[3, uj] + a2 * X[6, uj] + a3 * X[9, uj]
+                g1 = a0 * X[1, uj] + a1 * X[4, uj] + a2 * X[7, uj] + a3 * X[10, uj]
+                g2 = a0 * X[2, uj] + a1 * X[5, uj] + a2 * X[8, uj] + a3 * X[11, uj]
+                nrm = np.sqrt(g0 * g0 + g1 * g1 + g2 * g2)
+                fac = w * L0[e] * EA[e] * (1.0 - 1.0 / nrm)
+                h0 = fac * g0
+                h1 = fac * g1
+                h2 = fac * g2
+                F[0, uj] += a0 * h0
+                F[1, uj] += a0 * h1
+                F[2, uj] += a0 * h2
+                F[3, uj] += a1 * h0
+                F[4, uj] += a1 * h1
+                F[5, uj] += a1 * h2
+                F[6, uj] += a2 * h0
+                F[7, uj] += a2 * h1
+                F[8, uj] += a2 * h2
+                F[9, uj] += a3 * h0
+                F[10, uj] += a3 * h1
+                F[11, uj] += a3 * h2
         # bending: EI H e with the Euler-Bernoulli matrix H (see _bending_matrix)
-        c = EI[e] * iL * iL * iL
-        h00 = 12.0 * c
-        h01 = 6.0 * L * c
-        h11 = 4.0 * L * L * c
-        h13 = 2.0 * L * L * c
-        for cc in range(3):
-            d = x[cc] - x[6 + cc]
-            t1 = x[3 + cc]
-            t2 = x[9 + cc]
-            f[cc] += h00 * d + h01 * (t1 + t2)
-            f[3 + cc] += h01 * d + h11 * t1 + h13 * t2
-            f[6 + cc] += -h00 * d - h01 * (t1 + t2)
-            f[9 + cc] += h01 * d + h13 * t1 + h11 * t2
-        for k in range(12):
-            out[dofs[e, k]] += f[k]
+        for j in range(m):
+            uj = _U(j)
+            e = _U(e0 + j)
+            L = L0[e]
+            iL = inv_L[uj]
+            c = EI[e] * iL * iL * iL
+            h00 = 12.0 * c
+            h01 = 6.0 * L * c
+            h11 = 4.0 * L * L * c
+            h13 = 2.0 * L * L * c
+            for cc in range(3):
+                uc = _U(cc)
+                d = X[uc, uj] - X[_U(6 + cc), uj]
+                t1 = X[_U(3 + cc), uj]
+                t2 = X[_U(9 + cc), uj]
+                F[uc, uj] += h00 * d + h01 * (t1 + t2)
+                F[_U(3 + cc), uj] += h01 * d + h11 * t1 + h13 * t2
+                F[_U(6 + cc), uj] += -h00 * d - h01 * (t1 + t2)
+                F[_U(9 + cc), uj] += h01 * d + h13 * t1 + h11 * t2
+        for j in range(m):
+            e = _U(e0 + j)
+            for k in range(12):
+                out[_U(dofs[e, _U(k)])] += F[_U(k), _U(j)]
 
 
 @njit(cache=True)

@@ -223,7 +223,13 @@ def pantograph_update(inv, n_mass, touch, rp, du, u):
 
 
 # ------------------------------------------------------------------ skyline (envelope) Cholesky
-@njit(cache=True)
+# Indices are cast to unsigned (``_U``) where they address arrays: numba then skips the
+# negative-index wraparound test of every access, which was half of the solve's time. Every
+# index here is >= 0 by construction.
+_U = np.uint64
+
+
+@njit(cache=True, error_model="numpy")
 def skyline_factor(first, ptr, vals):
     """In-place Cholesky ``A = L L^T`` of a symmetric positive definite matrix stored by rows of
     its lower envelope: row i holds columns ``first[i] .. i`` in ``vals[ptr[i]:ptr[i+1]]`` (the
@@ -231,43 +237,178 @@ def skyline_factor(first, ptr, vals):
     non-positive pivot."""
     n = first.shape[0]
     for i in range(n):
-        fi = first[i]
-        pi = ptr[i] - fi  # vals[pi + k] = L[i, k]
+        fi = first[_U(i)]
+        pi = ptr[_U(i)] - fi  # vals[pi + k] = L[i, k]
         for j in range(fi, i):
-            fj = first[j]
-            pj = ptr[j] - fj
+            fj = first[_U(j)]
+            pj = ptr[_U(j)] - fj
             k0 = fi if fi > fj else fj
-            acc = vals[pi + j]
+            acc = vals[_U(pi + j)]
             for k in range(k0, j):
-                acc -= vals[pi + k] * vals[pj + k]
-            vals[pi + j] = acc / vals[pj + j]
-        acc = vals[pi + i]
+                acc -= vals[_U(pi + k)] * vals[_U(pj + k)]
+            vals[_U(pi + j)] = acc / vals[_U(pj + j)]
+        acc = vals[_U(pi + i)]
         for k in range(fi, i):
-            acc -= vals[pi + k] * vals[pi + k]
+            acc -= vals[_U(pi + k)] * vals[_U(pi + k)]
         if acc <= 0.0:
             return i + 1
-        vals[pi + i] = np.sqrt(acc)
+        vals[_U(pi + i)] = np.sqrt(acc)
     return 0
+
+
+@njit(cache=True, inline="always")
+def _block6(first, i, j):
+    """True when rows ``i .. j`` (``j = i + 5``, both in range) share their first column."""
+    f = first[_U(i)]
+    return (
+        first[_U(i + 1)] == f
+        and first[_U(i + 2)] == f
+        and first[_U(i + 3)] == f
+        and first[_U(i + 4)] == f
+        and first[_U(j)] == f
+    )
+
+
+@njit(cache=True, error_model="numpy")
+def _skyline_forward(first, ptr, vals, b, x):
+    """``L y = b`` into ``x`` (``x`` may be ``b``).
+
+    Six consecutive rows with the same first column (the 6 DOFs of an ANCF node) are done together:
+    one pass over the columns before them feeds six independent running sums (instead of one
+    latency-bound sum per row), then the 6x6 triangle. Every sum is accumulated in the same order
+    as row by row (columns ascending), so the result is bitwise the same."""
+    n = first.shape[0]
+    i = 0
+    while i < n:
+        f = first[_U(i)]
+        if i + 5 < n and _block6(first, i, i + 5):
+            p0 = ptr[_U(i)] - f
+            p1 = ptr[_U(i + 1)] - f
+            p2 = ptr[_U(i + 2)] - f
+            p3 = ptr[_U(i + 3)] - f
+            p4 = ptr[_U(i + 4)] - f
+            p5 = ptr[_U(i + 5)] - f
+            a0 = b[_U(i)]
+            a1 = b[_U(i + 1)]
+            a2 = b[_U(i + 2)]
+            a3 = b[_U(i + 3)]
+            a4 = b[_U(i + 4)]
+            a5 = b[_U(i + 5)]
+            for k in range(f, i):
+                xk = x[_U(k)]
+                a0 -= vals[_U(p0 + k)] * xk
+                a1 -= vals[_U(p1 + k)] * xk
+                a2 -= vals[_U(p2 + k)] * xk
+                a3 -= vals[_U(p3 + k)] * xk
+                a4 -= vals[_U(p4 + k)] * xk
+                a5 -= vals[_U(p5 + k)] * xk
+            x0 = a0 / vals[_U(p0 + i)]
+            x[_U(i)] = x0
+            a1 -= vals[_U(p1 + i)] * x0
+            x1 = a1 / vals[_U(p1 + i + 1)]
+            x[_U(i + 1)] = x1
+            a2 -= vals[_U(p2 + i)] * x0
+            a2 -= vals[_U(p2 + i + 1)] * x1
+            x2 = a2 / vals[_U(p2 + i + 2)]
+            x[_U(i + 2)] = x2
+            a3 -= vals[_U(p3 + i)] * x0
+            a3 -= vals[_U(p3 + i + 1)] * x1
+            a3 -= vals[_U(p3 + i + 2)] * x2
+            x3 = a3 / vals[_U(p3 + i + 3)]
+            x[_U(i + 3)] = x3
+            a4 -= vals[_U(p4 + i)] * x0
+            a4 -= vals[_U(p4 + i + 1)] * x1
+            a4 -= vals[_U(p4 + i + 2)] * x2
+            a4 -= vals[_U(p4 + i + 3)] * x3
+            x4 = a4 / vals[_U(p4 + i + 4)]
+            x[_U(i + 4)] = x4
+            a5 -= vals[_U(p5 + i)] * x0
+            a5 -= vals[_U(p5 + i + 1)] * x1
+            a5 -= vals[_U(p5 + i + 2)] * x2
+            a5 -= vals[_U(p5 + i + 3)] * x3
+            a5 -= vals[_U(p5 + i + 4)] * x4
+            x[_U(i + 5)] = a5 / vals[_U(p5 + i + 5)]
+            i += 6
+        else:
+            pi = ptr[_U(i)] - f
+            acc = b[_U(i)]
+            for k in range(f, i):
+                acc -= vals[_U(pi + k)] * x[_U(k)]
+            x[_U(i)] = acc / vals[_U(pi + i)]
+            i += 1
+
+
+@njit(cache=True, error_model="numpy")
+def _skyline_backward(first, ptr, vals, x):
+    """``L^T x = y`` in place (``x`` holds ``y`` on entry), row storage of L (axpy form).
+
+    Six consecutive rows with the same first column are done together: their 6x6 triangle, then
+    one update pass over the columns before them (one load and one store of ``x[k]`` for six rows
+    instead of six dependent read-modify-writes). Each ``x[k]`` receives its terms in the same
+    order as row by row (rows descending), so the result is bitwise the same."""
+    i = first.shape[0] - 1
+    while i >= 0:
+        f = first[_U(i)]
+        if i >= 5 and _block6(first, i - 5, i):
+            r = i - 5
+            p0 = ptr[_U(r)] - f
+            p1 = ptr[_U(r + 1)] - f
+            p2 = ptr[_U(r + 2)] - f
+            p3 = ptr[_U(r + 3)] - f
+            p4 = ptr[_U(r + 4)] - f
+            p5 = ptr[_U(r + 5)] - f
+            x5 = x[_U(r + 5)] / vals[_U(p5 + r + 5)]
+            x[_U(r + 5)] = x5
+            t = x[_U(r + 4)] - vals[_U(p5 + r + 4)] * x5
+            x4 = t / vals[_U(p4 + r + 4)]
+            x[_U(r + 4)] = x4
+            t = x[_U(r + 3)] - vals[_U(p5 + r + 3)] * x5
+            t -= vals[_U(p4 + r + 3)] * x4
+            x3 = t / vals[_U(p3 + r + 3)]
+            x[_U(r + 3)] = x3
+            t = x[_U(r + 2)] - vals[_U(p5 + r + 2)] * x5
+            t -= vals[_U(p4 + r + 2)] * x4
+            t -= vals[_U(p3 + r + 2)] * x3
+            x2 = t / vals[_U(p2 + r + 2)]
+            x[_U(r + 2)] = x2
+            t = x[_U(r + 1)] - vals[_U(p5 + r + 1)] * x5
+            t -= vals[_U(p4 + r + 1)] * x4
+            t -= vals[_U(p3 + r + 1)] * x3
+            t -= vals[_U(p2 + r + 1)] * x2
+            x1 = t / vals[_U(p1 + r + 1)]
+            x[_U(r + 1)] = x1
+            t = x[_U(r)] - vals[_U(p5 + r)] * x5
+            t -= vals[_U(p4 + r)] * x4
+            t -= vals[_U(p3 + r)] * x3
+            t -= vals[_U(p2 + r)] * x2
+            t -= vals[_U(p1 + r)] * x1
+            x0 = t / vals[_U(p0 + r)]
+            x[_U(r)] = x0
+            # columns nearest the block first: the next block's triangle waits on them
+            for k in range(r - 1, f - 1, -1):
+                t = x[_U(k)] - vals[_U(p5 + k)] * x5
+                t -= vals[_U(p4 + k)] * x4
+                t -= vals[_U(p3 + k)] * x3
+                t -= vals[_U(p2 + k)] * x2
+                t -= vals[_U(p1 + k)] * x1
+                x[_U(k)] = t - vals[_U(p0 + k)] * x0
+            i -= 6
+        else:
+            pi = ptr[_U(i)] - f
+            xi = x[_U(i)] / vals[_U(pi + i)]
+            x[_U(i)] = xi
+            for k in range(i - 1, f - 1, -1):
+                x[_U(k)] -= vals[_U(pi + k)] * xi
+            i -= 1
 
 
 @njit(cache=True)
 def skyline_solve(first, ptr, vals, b, x):
-    """Solve ``L L^T x = b`` with the factor of :func:`skyline_factor` (``x`` may be ``b``)."""
-    n = first.shape[0]
-    for i in range(n):
-        fi = first[i]
-        pi = ptr[i] - fi
-        acc = b[i]
-        for k in range(fi, i):
-            acc -= vals[pi + k] * x[k]
-        x[i] = acc / vals[pi + i]
-    for i in range(n - 1, -1, -1):
-        fi = first[i]
-        pi = ptr[i] - fi
-        xi = x[i] / vals[pi + i]
-        x[i] = xi
-        for k in range(fi, i):
-            x[k] -= vals[pi + k] * xi
+    """Solve ``L L^T x = b`` with the factor of :func:`skyline_factor` (``x`` may be ``b``).
+
+    Bitwise the same result as plain row-by-row substitution (see ``_skyline_forward``)."""
+    _skyline_forward(first, ptr, vals, b, x)
+    _skyline_backward(first, ptr, vals, x)
 
 
 @njit(cache=True)
