@@ -294,14 +294,19 @@ def _skyline_forward(first, ptr, vals, b, x):
             a3 = b[_U(i + 3)]
             a4 = b[_U(i + 4)]
             a5 = b[_U(i + 5)]
-            for k in range(f, i):
-                xk = x[_U(k)]
-                a0 -= vals[_U(p0 + k)] * xk
-                a1 -= vals[_U(p1 + k)] * xk
-                a2 -= vals[_U(p2 + k)] * xk
-                a3 -= vals[_U(p3 + k)] * xk
-                a4 -= vals[_U(p4 + k)] * xk
-                a5 -= vals[_U(p5 + k)] * xk
+            # the six rows are stored back to back: row i + j starts j w + j (j + 1) / 2 after
+            # row i (w = i - f columns before the block); one running offset addresses all six
+            w = i - f
+            base = ptr[_U(i)]
+            for o in range(w):
+                xk = x[_U(f + o)]
+                q = base + o
+                a0 -= vals[_U(q)] * xk
+                a1 -= vals[_U(q + w + 1)] * xk
+                a2 -= vals[_U(q + 2 * w + 3)] * xk
+                a3 -= vals[_U(q + 3 * w + 6)] * xk
+                a4 -= vals[_U(q + 4 * w + 10)] * xk
+                a5 -= vals[_U(q + 5 * w + 15)] * xk
             x0 = a0 / vals[_U(p0 + i)]
             x[_U(i)] = x0
             a1 -= vals[_U(p1 + i)] * x0
@@ -384,14 +389,19 @@ def _skyline_backward(first, ptr, vals, x):
             t -= vals[_U(p1 + r)] * x1
             x0 = t / vals[_U(p0 + r)]
             x[_U(r)] = x0
-            # columns nearest the block first: the next block's triangle waits on them
-            for k in range(r - 1, f - 1, -1):
-                t = x[_U(k)] - vals[_U(p5 + k)] * x5
-                t -= vals[_U(p4 + k)] * x4
-                t -= vals[_U(p3 + k)] * x3
-                t -= vals[_U(p2 + k)] * x2
-                t -= vals[_U(p1 + k)] * x1
-                x[_U(k)] = t - vals[_U(p0 + k)] * x0
+            # columns nearest the block first: the next block's triangle waits on them (rows
+            # addressed from one running offset as in _skyline_forward)
+            w = r - f
+            base = ptr[_U(r)]
+            for o in range(w - 1, -1, -1):
+                q = base + o
+                k = f + o
+                t = x[_U(k)] - vals[_U(q + 5 * w + 15)] * x5
+                t -= vals[_U(q + 4 * w + 10)] * x4
+                t -= vals[_U(q + 3 * w + 6)] * x3
+                t -= vals[_U(q + 2 * w + 3)] * x2
+                t -= vals[_U(q + w + 1)] * x1
+                x[_U(k)] = t - vals[_U(q)] * x0
             i -= 6
         else:
             pi = ptr[_U(i)] - f
