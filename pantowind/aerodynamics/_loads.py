@@ -10,6 +10,7 @@ evaluated at whatever (q, qdot) the integrator passes (its current Newton iterat
 
 from __future__ import annotations
 
+import copy
 from dataclasses import dataclass
 from typing import Any
 
@@ -363,6 +364,35 @@ class WindLoads:
             self.gp_w,
             *self.curves,
         )
+
+    def restrict(self, beams: np.ndarray, droppers: np.ndarray) -> WindLoads:
+        """The same loads acting on a subset of the wire elements only.
+
+        ``beams`` (k,) indices into the wire beams, ``droppers`` (m,) indices into the droppers
+        (ignored when the droppers carry no wind load). Used by the local Newton phase of the
+        dynamics: the loads of these elements summed equal the full :meth:`add_force` on the DOFs
+        that only they touch. The wind field is shared, not copied."""
+        beams = np.asarray(beams, dtype=np.int64)
+        droppers = np.asarray(droppers, dtype=np.int64)
+        sub = copy.copy(self)
+        sub._gust = np.zeros_like(self._gust)  # own time-interpolated gust buffer
+        sub._gust_time = None
+        w = self.wires
+        sub.wires = WireElements(
+            beam_dofs=w.beam_dofs[beams],
+            beam_L0=w.beam_L0[beams],
+            beam_diameter=w.beam_diameter[beams],
+            beam_kind=w.beam_kind[beams],
+            dropper_dofs=w.dropper_dofs[droppers] if w.dropper_dofs.shape[0] else w.dropper_dofs,
+            dropper_diameter=(w.dropper_diameter[droppers] if w.dropper_dofs.shape[0]
+                              else w.dropper_diameter),
+        )
+        for name in ("beam_set", "beam_cd", "beam_i0", "beam_i1", "beam_wx"):
+            setattr(sub, name, np.ascontiguousarray(getattr(self, name)[beams]))
+        if self.drop_dofs.shape[0]:
+            for name in ("drop_dofs", "drop_diameter", "drop_cd", "drop_i0", "drop_i1", "drop_wx"):
+                setattr(sub, name, np.ascontiguousarray(getattr(self, name)[droppers]))
+        return sub
 
     def force(self, t: float, q: np.ndarray, qdot: np.ndarray | None = None) -> np.ndarray:
         """The wire wind loads (n_dof,) [N, N m] at time ``t`` for (q, qdot) (qdot 0 if None)."""

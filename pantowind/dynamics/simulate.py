@@ -38,6 +38,7 @@ from scipy.linalg import lapack
 
 from ..errors import ConfigError, SimulationError
 from . import _kernels as kern
+from ._local import LocalPhase, supports_local_phase
 from .pantograph import Pantograph
 from .result import RunResult
 
@@ -531,6 +532,7 @@ def _simulate(
     observer: Callable[[StepView], None] | None = None,
     progress: bool = False,
     attrs: dict[str, Any] | None = None,
+    local_newton: bool = True,
 ) -> RunResult:
     """Run the pantographs along the catenary at ``train_speed`` [m/s] and record the run.
 
@@ -547,6 +549,9 @@ def _simulate(
         (:func:`static_contact_state`) for these pantographs and start position.
     observer : called with a :class:`StepView` after every accepted step (and once at t = 0).
     progress : show a tqdm progress bar.
+    local_newton : after the first global correction of a step, iterate on a window around the
+        pantographs only, while the residual outside it is within the tolerance (``_local.py``;
+        same convergence test, fewer operations). False: every iteration is global.
     """
     settings = settings or SimulationSettings()
     settings.check()
@@ -627,6 +632,8 @@ def _simulate(
     method = _choose_solver(s_mat, settings.linear_solver) if free.size else "band"
     solver = _factorise(s_mat, method) if free.size else None
     factor_time = _time.perf_counter() - t_setup
+    c_m = a0 + opa * a1 * ra  # S = c_m M + c_k K0; linear part of the residual c_m M + (c_k-opa) K0
+    c_k = opa * a1 * rb + opa
 
     # ---------------------------------------------------------------- pantographs
     # state arrays (n_p, 3), masses head first; a 2-mass pantograph leaves its third row unused
@@ -793,7 +800,7 @@ def _simulate(
     iters_total = 0
     iters_max = 0
     refactorisations = 0
-    t_fint = t_solve = t_contact = 0.0
+    t_fint = t_solve = t_contact = t_local = 0.0
     pbar = None
     if progress:
         from tqdm import tqdm
@@ -803,8 +810,6 @@ def _simulate(
     cpu0 = _time.process_time()
     exact = bool(settings.exact_contact_jacobian)
     solver_is_s = True  # the factorised matrix is S = c_m M + c_k K0 (enables residual updates)
-    c_m = a0 + opa * a1 * ra
-    c_k = opa * a1 * rb + opa
     inc_scale = opa / c_k
     f_int_old = np.zeros(model.n_dof)
     f_ext_old = np.zeros(model.n_dof)
@@ -819,6 +824,18 @@ def _simulate(
     c_ahat_a = -(0.5 / beta - 1.0)
     bp = np.zeros((n_p, 3))
     k_rec = 1
+    local = None
+    if (local_newton and n_p and free.size and not exact and not settings.tangent_update_interval
+            and supports_local_phase(model, loads)):
+        local = LocalPhase(model, free, free_index, s_mat, (c_m * mass + (c_k - opa) * k0).tocsr(),
+                           loads, q_static)
+
+    def contact_into(f: np.ndarray) -> None:
+        np.add(head_ref, u[:, 0], out=head_abs)
+        kern.contact_all(q, dofs_all, length_all, chain_ptr, x_p, head_abs, kc, guess, f, fc, cy,
+                         gap, touch, c_elem, c_xi)
+
+    set_v = loads is not None
     perf = _time.process_time  # CPU time: the split stays meaningful on a loaded machine
     for n in range(1, n_steps + 1):
         t = n * h
@@ -855,31 +872,38 @@ def _simulate(
         refactor_coupling = False
         coupling = None
         max_it = int(settings.max_iterations)
+        evaluated = False  # True when a local iteration has already updated the residual
+        in_local = False
+        outside_ok = False
         while True:
-            if loads is not None:
-                v[free] = a1 * delta + v_hat
-            incremental = it > 0 and solver_is_s and coupling is None and free.size
-            if incremental:
-                f_int, f_int_old = f_int_old, f_int
-                f_ext_old[:] = f_ext
-            t0 = perf()
-            model.internal_force(q, f_int)
-            t1 = perf()
-            external(t, q, v, u)
-            t2 = perf()
-            t_fint += t1 - t0
-            t_contact += t2 - t1
-            if incremental:
-                # exact update from the last correction: reads M only, not K0 (docs/dynamics.md)
-                rmax = kern.residual_increment(m_ptr, m_idx, m_csr.data, free, corr, c_m,
-                                               inc_scale, opa, f_int, f_int_old, f_ext,
-                                               f_ext_old, r_free)
-            else:
-                rmax = kern.residual_split(m_ptr, m_idx, m_csr.data, k_ptr, k_idx, k_csr.data,
-                                           free, delta, a_hat, v_hat, a0, a1, ra, rb, opa, alpha,
-                                           f_int, f_ext, g_prev, work_a, work_v, r_free)
-            rpmax = kern.pantograph_residual(pm, pc, pk, n_mass, du, u, bp, fc, f0, fair, gp_prev,
-                                             a0, a1, opa, alpha, fp, rp)
+            if not evaluated:
+                outside_ok = False
+                in_local = False
+                if loads is not None:
+                    v[free] = a1 * delta + v_hat
+                incremental = it > 0 and solver_is_s and coupling is None and free.size
+                if incremental:
+                    f_int, f_int_old = f_int_old, f_int
+                    f_ext_old[:] = f_ext
+                t0 = perf()
+                model.internal_force(q, f_int)
+                t1 = perf()
+                external(t, q, v, u)
+                t2 = perf()
+                t_fint += t1 - t0
+                t_contact += t2 - t1
+                if incremental:
+                    # exact update from the last correction: reads M only, not K0 (docs/dynamics.md)
+                    rmax = kern.residual_increment(m_ptr, m_idx, m_csr.data, free, corr, c_m,
+                                                   inc_scale, opa, f_int, f_int_old, f_ext,
+                                                   f_ext_old, r_free)
+                else:
+                    rmax = kern.residual_split(m_ptr, m_idx, m_csr.data, k_ptr, k_idx,
+                                               k_csr.data, free, delta, a_hat, v_hat, a0, a1, ra,
+                                               rb, opa, alpha, f_int, f_ext, g_prev, work_a,
+                                               work_v, r_free)
+                rpmax = kern.pantograph_residual(pm, pc, pk, n_mass, du, u, bp, fc, f0, fair,
+                                                 gp_prev, a0, a1, opa, alpha, fp, rp)
             if not (math.isfinite(rmax) and math.isfinite(rpmax)):
                 raise SimulationError(
                     f"non-finite residual at t = {t:.6f} s (step {n}, iteration {it})"
@@ -912,6 +936,34 @@ def _simulate(
                 refactored = True
                 refactor_coupling = True
                 max_it = it + int(settings.max_iterations)
+            if local is not None and coupling is None and not refactored:
+                w_before = local.window
+                w = local.window_for(x_p)
+                if w is not w_before:
+                    in_local = outside_ok = False
+                if not outside_ok:
+                    outside_ok = local.outside_max(w, r_free) <= tol
+                    if not outside_ok and it > 0 and local.add_hot_spots(r_free, tol):
+                        w = local.window
+                        in_local = False
+                        outside_ok = local.outside_max(w, r_free) <= tol
+                if outside_ok:
+                    # the rest of the residual lies in the window: iterate there only (_local.py)
+                    t3 = perf()
+                    if not in_local:
+                        local.begin(w, t, q, v, contact_into)
+                        in_local = True
+                    kern.pantograph_update(p_inv, n_mass, touch, rp, du, u)
+                    rmax, rmax_out = local.iterate(w, t, q, v, delta, v_hat, a1, opa, r_free,
+                                                   f_int, f_ext, contact_into, set_v)
+                    rpmax = kern.pantograph_residual(pm, pc, pk, n_mass, du, u, bp, fc, f0, fair,
+                                                     gp_prev, a0, a1, opa, alpha, fp, rp)
+                    outside_ok = rmax_out <= tol
+                    t_local += perf() - t3
+                    evaluated = True
+                    it += 1
+                    continue
+            evaluated = False
             t3 = perf()
             if coupling is not None:
                 # exact contact Jacobian: Schur complement of the pantographs + Woodbury update
@@ -967,6 +1019,9 @@ def _simulate(
         "internal_force_time_s": t_fint,
         "contact_and_loads_time_s": t_contact,
         "solve_time_s": t_solve,
+        "local_phase_time_s": t_local,
+        "local_iterations_total": int(local.iterations) if local is not None else 0,
+        "local_window_setups": int(local.setups) if local is not None else 0,
         "dropper_slack_samples": int(n_slack_events),
         "min_dropper_force_N": float(min_dropper_force) if has_droppers else 0.0,
     }

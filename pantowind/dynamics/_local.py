@@ -1,0 +1,286 @@
+"""Local modified-Newton iterations on a window of the catenary around the pantographs.
+
+After the first global correction of a time step, the residual that is still above the tolerance
+lies within about a hundred metres behind the pantograph and a few metres ahead of it (measured on
+chengdu-chongqing at 378 km/h, docs/dynamics.md "Local Newton phase"). Further global iterations
+spend almost all their work on DOFs that are already converged. This module does those iterations
+on a window ``W`` of free DOFs only:
+
+* the correction solves ``S_WW c = -r_W`` (``S`` the constant effective matrix, the DOFs outside
+  ``W`` held), with its own small skyline factor;
+* only the elements ``E`` that touch ``W`` are re-evaluated (internal forces, wind loads, contact);
+  their force changes are added to the full ``f_int``/``f_ext`` vectors, so these stay exact;
+* the residual is updated on the rows ``R`` (the free DOFs of ``E``):
+  ``r_R += D_RW c + opa (df_int - df_ext)_R`` with ``D`` the linear (inertia + damping) part of
+  the residual. Every other row is unchanged by a correction confined to ``W``.
+
+So the residual vector is always the exact residual of the current iterate, and the step's
+convergence test is the same global max-norm test as with global iterations. The local phase is
+entered only when the residual outside ``W`` is already within the tolerance, and left for a
+global iteration when that stops being true. It changes how many operations a step costs, not what
+a converged step satisfies.
+"""
+
+from __future__ import annotations
+
+from typing import Any
+
+import numpy as np
+import scipy.sparse as sp
+from numba import njit
+
+from ..catenary import _kernels as cat_kern
+
+# How far the window reaches behind / ahead of each pantograph, and how far a pantograph may move
+# before the window is rebuilt [m]. Chosen from the measured residual extent (docs/dynamics.md).
+WINDOW_BEHIND = 140.0
+WINDOW_AHEAD = 40.0
+WINDOW_TRAVEL = 10.0
+# Residual left outside that window after a global correction sits in a few fixed places (under
+# gusts: the stitch wires at the supports). Those places join the window as cells of this length,
+# widened by the margin on both sides, while the window stays where it is.
+HOT_CELL = 10.0
+HOT_MARGIN = 5.0
+MAX_HOT_CELLS = 12
+MAX_HOT_DOFS = 400
+
+
+def dof_positions(model: Any, q: np.ndarray) -> np.ndarray:
+    """Along-track position x [m] of the node of every DOF (n_dof,), NaN for DOFs of no element."""
+    x = np.full(model.n_dof, np.nan)
+    bd = np.asarray(model.beam_dofs)
+    for k in range(12):
+        x[bd[:, k]] = q[bd[:, 0 if k < 6 else 6]]
+    rd = np.asarray(model.bar_dofs)
+    for k in range(6):
+        idx = rd[:, k]
+        own = q[rd[:, 0 if k < 3 else 3]]
+        x[idx] = np.where(np.isnan(x[idx]), own, x[idx])
+    return x
+
+
+def supports_local_phase(model: Any, loads: Any) -> bool:
+    """Whether the model and the loads offer what the local phase needs."""
+    needed = ("beam_dofs", "beam_L0", "beam_EA", "beam_EI", "bar_dofs", "bar_L0", "bar_EA",
+              "bar_tension_only")
+    if not all(hasattr(model, n) for n in needed):
+        return False
+    if getattr(model, "exact_curvature", False):
+        return False
+    if loads is not None and not hasattr(loads, "restrict"):
+        return False
+    return True
+
+
+@njit(cache=True)
+def _zero_at(vec, idx):
+    for k in range(idx.shape[0]):
+        vec[idx[k]] = 0.0
+
+
+@njit(cache=True)
+def _max_abs_masked(r, mask):
+    """max |r[i]| over the i with mask[i] False (inf if a value is not finite)."""
+    m = 0.0
+    for i in range(r.shape[0]):
+        if not mask[i]:
+            a = abs(r[i])
+            if not np.isfinite(a):
+                return np.inf
+            if a > m:
+                m = a
+    return m
+
+
+@njit(cache=True)
+def _apply_correction(c, w_free, w_glob, delta, q, v, v_hat, a1, set_v):
+    for k in range(c.shape[0]):
+        j = w_free[k]
+        delta[j] += c[k]
+        q[w_glob[k]] += c[k]
+        if set_v:
+            v[w_glob[k]] = a1 * delta[j] + v_hat[j]
+
+
+@njit(cache=True)
+def _update(d_ptr, d_idx, d_data, c, r_free, r_free_idx, r_glob, r_in_w, opa, e_dofs,
+            fi_new, fi_old, fe_new, fe_old, f_int, f_ext):
+    """Residual rows R after a local correction ``c``; full f_int/f_ext updated on E's DOFs.
+
+    Returns (max |r| over R, max |r| over R outside W); inf if a value is not finite."""
+    for k in range(r_free_idx.shape[0]):
+        acc = 0.0
+        for p in range(d_ptr[k], d_ptr[k + 1]):
+            acc += d_data[p] * c[d_idx[p]]
+        g = r_glob[k]
+        df = (fi_new[g] - fi_old[g]) - (fe_new[g] - fe_old[g])
+        r_free[r_free_idx[k]] += acc + opa * df
+    for k in range(e_dofs.shape[0]):
+        g = e_dofs[k]
+        f_int[g] += fi_new[g] - fi_old[g]
+        f_ext[g] += fe_new[g] - fe_old[g]
+        fi_old[g] = fi_new[g]
+        fe_old[g] = fe_new[g]
+    m_all = 0.0
+    m_out = 0.0
+    for k in range(r_free_idx.shape[0]):
+        a = abs(r_free[r_free_idx[k]])
+        if not np.isfinite(a):
+            return np.inf, np.inf
+        if a > m_all:
+            m_all = a
+        if not r_in_w[k] and a > m_out:
+            m_out = a
+    return m_all, m_out
+
+
+class LocalWindow:
+    """The window's DOF sets, its factor and its element subsets (built by :class:`LocalPhase`)."""
+
+    def __init__(self, phase: LocalPhase, centres: np.ndarray, hot: frozenset = frozenset()):
+        model = phase.model
+        lo = centres - phase.behind
+        hi = centres + phase.ahead + phase.travel
+        self.centres = centres.copy()
+        self.hot = hot
+        cells = np.array(sorted(hot), dtype=float)
+        lo = np.concatenate([lo, cells * HOT_CELL - HOT_MARGIN])
+        hi = np.concatenate([hi, (cells + 1.0) * HOT_CELL + HOT_MARGIN])
+        xf = phase.x_free
+        in_w = np.zeros(xf.shape[0], dtype=bool)
+        for a, b in zip(lo, hi, strict=True):
+            in_w |= (xf >= a) & (xf <= b)
+        w_free = np.flatnonzero(in_w)
+        in_w_glob = np.zeros(model.n_dof, dtype=bool)
+        in_w_glob[phase.free[w_free]] = True
+        beams = np.flatnonzero(in_w_glob[phase.beam_dofs].any(axis=1))
+        bars = np.flatnonzero(in_w_glob[phase.bar_dofs].any(axis=1))
+        e_dofs = np.unique(np.concatenate([phase.beam_dofs[beams].ravel(),
+                                           phase.bar_dofs[bars].ravel()]))
+        r_free = phase.free_index[e_dofs]
+        r_free = np.sort(r_free[r_free >= 0])
+        self.w_free = w_free.astype(np.int64)
+        self.w_glob = phase.free[w_free].astype(np.int64)
+        self.r_free = r_free.astype(np.int64)
+        self.r_glob = phase.free[r_free].astype(np.int64)
+        self.r_in_w = in_w[r_free]
+        self.in_w_free = in_w
+        self.e_dofs = e_dofs.astype(np.int64)
+        in_e = np.zeros(model.n_dof, dtype=bool)
+        in_e[e_dofs] = True
+        self.in_e = in_e
+        self.beam = (np.ascontiguousarray(phase.beam_dofs[beams]),
+                     np.ascontiguousarray(model.beam_L0[beams]),
+                     np.ascontiguousarray(model.beam_EA[beams]),
+                     np.ascontiguousarray(model.beam_EI[beams]))
+        self.bar = (np.ascontiguousarray(phase.bar_dofs[bars]),
+                    np.ascontiguousarray(model.bar_L0[bars]),
+                    np.ascontiguousarray(model.bar_EA[bars]),
+                    np.ascontiguousarray(model.bar_tension_only[bars]))
+        self.loads = None
+        if phase.loads is not None:
+            n_d = int(getattr(model, "n_droppers", 0))
+            self.loads = phase.loads.restrict(beams, bars[bars < n_d])
+        from .simulate import SkylineCholesky  # local import: simulate imports this module
+
+        self.solver = SkylineCholesky(phase.s_mat[w_free][:, w_free])
+        d_rw = phase.d_mat[r_free][:, w_free].tocsr()
+        d_rw.sort_indices()
+        self.d_ptr = d_rw.indptr.astype(np.int64)
+        self.d_idx = d_rw.indices.astype(np.int64)
+        self.d_data = d_rw.data.astype(float)
+
+
+class LocalPhase:
+    """Local modified-Newton iterations for :func:`pantowind.dynamics.simulate` (module doc).
+
+    model : the catenary model; free (n_free,) its free DOFs, free_index (n_dof,) their positions
+    (-1 for fixed); s_mat : the factorised effective matrix S (free x free CSR); d_mat : the linear
+    part D of the residual (free x free CSR); loads : external loads with ``restrict`` or None;
+    q_ref : configuration whose x positions define the windows.
+    """
+
+    def __init__(self, model: Any, free: np.ndarray, free_index: np.ndarray, s_mat: sp.csr_matrix,
+                 d_mat: sp.csr_matrix, loads: Any, q_ref: np.ndarray, *,
+                 behind: float = WINDOW_BEHIND, ahead: float = WINDOW_AHEAD,
+                 travel: float = WINDOW_TRAVEL):
+        self.model = model
+        self.free = np.asarray(free, dtype=np.int64)
+        self.free_index = np.asarray(free_index, dtype=np.int64)
+        self.s_mat = sp.csr_matrix(s_mat)
+        self.d_mat = sp.csr_matrix(d_mat)
+        self.loads = loads
+        self.behind, self.ahead, self.travel = float(behind), float(ahead), float(travel)
+        x = dof_positions(model, np.asarray(q_ref, dtype=float))
+        self.x_free = x[self.free]
+        self.beam_dofs = np.asarray(model.beam_dofs, dtype=np.int64)
+        self.bar_dofs = np.asarray(model.bar_dofs, dtype=np.int64)
+        n = model.n_dof
+        self.fi_new = np.zeros(n)
+        self.fi_old = np.zeros(n)
+        self.fe_new = np.zeros(n)
+        self.fe_old = np.zeros(n)
+        self.window: LocalWindow | None = None
+        self.setups = 0
+        self.iterations = 0
+
+    def window_for(self, x_p: np.ndarray) -> LocalWindow:
+        """The window for pantographs at ``x_p`` (n_p,) m, rebuilt when they have moved on."""
+        w = self.window
+        if w is None or np.any(x_p > w.centres + self.travel) or np.any(x_p < w.centres):
+            w = LocalWindow(self, np.asarray(x_p, dtype=float))
+            self.window = w
+            self.setups += 1
+        return w
+
+    def add_hot_spots(self, r_free: np.ndarray, tol: float) -> bool:
+        """Widen the window by the cells holding the residual above ``tol`` outside it (only when
+        they are few); True if the window changed."""
+        w = self.window
+        bad = np.flatnonzero((np.abs(r_free) > tol) & ~w.in_w_free)
+        if bad.size == 0 or bad.size > MAX_HOT_DOFS:
+            return False
+        x = self.x_free[bad]
+        if np.any(np.isnan(x)):
+            return False
+        cells = frozenset(np.floor(x / HOT_CELL).astype(np.int64).tolist()) - w.hot
+        if not cells or len(w.hot) + len(cells) > MAX_HOT_CELLS:
+            return False
+        self.window = LocalWindow(self, w.centres, w.hot | cells)
+        self.setups += 1
+        return True
+
+    def outside_max(self, w: LocalWindow, r_free: np.ndarray) -> float:
+        """max |r| over the free DOFs outside the window."""
+        return float(_max_abs_masked(r_free, w.in_w_free))
+
+    def _forces(self, w: LocalWindow, t: float, q: np.ndarray, v: np.ndarray, contact) -> None:
+        """fi_new, fe_new on E's DOFs: internal forces of E; wind on E plus contact."""
+        _zero_at(self.fi_new, w.e_dofs)
+        _zero_at(self.fe_new, w.e_dofs)
+        bd, bl, bea, bei = w.beam
+        cat_kern.beam_internal_force(q, bd, bl, bea, bei, cat_kern._G5_X, cat_kern._G5_W,
+                                     self.fi_new)
+        rd, rl, rea, rto = w.bar
+        cat_kern.bar_internal_force(q, rd, rl, rea, rto, self.fi_new)
+        if w.loads is not None:
+            w.loads.add_force(t, q, v, self.fe_new)
+        contact(self.fe_new)
+
+    def begin(self, w: LocalWindow, t: float, q: np.ndarray, v: np.ndarray, contact) -> None:
+        """Record E's forces at the current iterate (before the first local correction)."""
+        self._forces(w, t, q, v, contact)
+        self.fi_old[w.e_dofs] = self.fi_new[w.e_dofs]
+        self.fe_old[w.e_dofs] = self.fe_new[w.e_dofs]
+
+    def iterate(self, w: LocalWindow, t: float, q: np.ndarray, v: np.ndarray, delta: np.ndarray,
+                v_hat: np.ndarray, a1: float, opa: float, r_free: np.ndarray, f_int: np.ndarray,
+                f_ext: np.ndarray, contact, set_v: bool) -> tuple[float, float]:
+        """One local correction; returns (max |r| over R, max |r| over R outside W)."""
+        c = w.solver.solve(r_free[w.w_free])
+        np.negative(c, out=c)
+        _apply_correction(c, w.w_free, w.w_glob, delta, q, v, v_hat, a1, set_v)
+        self._forces(w, t, q, v, contact)
+        self.iterations += 1
+        return _update(w.d_ptr, w.d_idx, w.d_data, c, r_free, w.r_free, w.r_glob, w.r_in_w, opa,
+                       w.e_dofs, self.fi_new, self.fi_old, self.fe_new, self.fe_old, f_int, f_ext)

@@ -1,0 +1,132 @@
+"""The local Newton phase (pantowind/dynamics/_local.py) against global iterations and against the
+step residual recomputed from scratch with the model's public functions."""
+
+from __future__ import annotations
+
+import dataclasses
+import types
+
+import numpy as np
+import pytest
+import scipy.sparse as sp
+
+from pantowind.aerodynamics import AerodynamicSettings, WindLoads
+from pantowind.catenary import (
+    build_model,
+    find_static_state,
+    load_design,
+    single_wire_model,
+    solve_static,
+)
+from pantowind.dynamics import Pantograph, SimulationSettings, load_pantograph, simulate
+from pantowind.wind import LineGrid, WindSettings, generate_field
+
+SPEED = 320.0 / 3.6
+TOL = 0.05
+
+
+@pytest.fixture(scope="module")
+def simple():
+    model = build_model(load_design("benchmark-simple"))
+    return find_static_state(model)
+
+
+def _settings(**kw):
+    base = dict(time_step=1e-3, start_x=60.0, end_x=150.0, residual_tolerance=TOL,
+                evaluation_window=(100.0, 150.0))
+    base.update(kw)
+    return SimulationSettings(**base)
+
+
+def _pantograph():
+    p = load_pantograph("benchmark-3mass")
+    return dataclasses.replace(p, static_uplift=169.33) if dataclasses.is_dataclass(p) else p
+
+
+@pytest.fixture(scope="module")
+def both_runs(simple):
+    snapshots = []
+
+    def keep(view):
+        if view.step % 10 == 0 and view.step > 0:
+            snapshots.append((view.time, view.q.copy(), view.v.copy(), view.a.copy()))
+
+    local = simulate(simple, [_pantograph()], SPEED, _settings(), observer=keep)
+    glob = simulate(simple, [_pantograph()], SPEED, _settings(), local_newton=False)
+    return local, glob, snapshots
+
+
+def test_local_phase_is_used_and_matches_global_iterations(both_runs):
+    local, glob, _ = both_runs
+    s = local.solver
+    assert s["local_iterations_total"] > 0.3 * s["newton_iterations_total"]
+    assert glob.solver["local_iterations_total"] == 0
+    assert local.dropper_slack_fraction.max() > 0  # slack droppers inside the window
+    # two solutions that each meet the residual tolerance: the contact force (N) agrees to it
+    assert np.abs(local.contact_force - glob.contact_force).max() < TOL
+    assert np.abs(local.support_uplift - glob.support_uplift).max() < 1e-6  # m
+    np.testing.assert_array_equal(local.dropper_slack_fraction > 0,
+                                  glob.dropper_slack_fraction > 0)
+
+
+def test_every_step_meets_the_tolerance_recomputed_from_scratch(simple, both_runs):
+    """Newmark residual M a + C v + f_int(q) - f_ext on every free DOF, from the model's public
+    matrices and internal forces, at every 10th accepted step of the local-phase run. The DOFs of
+    the contact-wire elements under the pantograph (where the penalty force enters) are left out."""
+    local, _, snapshots = both_runs
+    model = simple.model
+    free = model.free_dofs
+    mass = sp.csr_matrix(model.mass)
+    k0 = sp.csr_matrix(model.tangent_stiffness(simple.q))
+    damping = model.rayleigh_alpha * mass + model.rayleigh_beta * k0
+    f_grav = np.asarray(model.gravity_force) + np.asarray(model.constant_force)
+    chain = model.contact_wires[0]
+    d = chain.element_dofs
+    x_start = local.attrs["start_x"]
+    assert len(snapshots) > 50
+    worst = 0.0
+    for t, q, v, a in snapshots:
+        r = mass @ a + damping @ v + model.internal_force(q) - f_grav
+        x_p = x_start + SPEED * t
+        near = np.flatnonzero(np.abs(q[d[:, 0]] - x_p) < 3.0)
+        skip = np.zeros(model.n_dof, dtype=bool)
+        skip[d[near].ravel()] = True
+        keep = free[~skip[free]]
+        worst = max(worst, np.abs(r[keep]).max())
+    assert worst <= TOL * (1 + 1e-6)
+
+
+def test_restricted_wind_loads_add_up_to_the_full_loads(simple):
+    model = simple.model
+    loads = WindLoads(model, None, 25.0, AerodynamicSettings())
+    rng = np.random.default_rng(3)
+    q = simple.q
+    qdot = 0.05 * rng.standard_normal(model.n_dof)
+    full = loads.force(0.3, q, qdot)
+    n_b = model.beam_dofs.shape[0]
+    n_d = model.n_droppers
+    beams = rng.permutation(n_b)
+    drops = rng.permutation(n_d)
+    parts = np.zeros(model.n_dof)
+    for b, dd in ((beams[: n_b // 3], drops[: n_d // 2]), (beams[n_b // 3:], drops[n_d // 2:])):
+        parts += loads.restrict(b, dd).force(0.3, q, qdot)
+    assert np.abs(full).max() > 1.0
+    np.testing.assert_allclose(parts, full, rtol=0, atol=1e-12 * np.abs(full).max())
+
+
+def test_windy_run_local_equals_global():
+    model = single_wire_model(40.0, 20e3, 1.35, EA=1.4e7, EI=195.0, diameter=0.012,
+                              n_elements=20, ends="balance_weight", gravity=True, height=5.3)
+    state = types.SimpleNamespace(model=model, q=solve_static(model))
+    grid = LineGrid(-5.0, 45.0, 1.0, (7.0, 6.2, 5.3, 5.3))
+    field = generate_field(grid, 20.0, 0.15, 4, dataclasses.replace(WindSettings(), duration=2.0))
+    pant = Pantograph("p", (7.0, 6.0, 5.0), (9000.0, 14000.0, 50.0), (0.0, 0.0, 40.0),
+                      static_uplift=100.0, working_width=1.0)
+    settings = SimulationSettings(time_step=2e-3, start_x=8.0, end_x=20.0,
+                                  evaluation_window=(10.0, 20.0), residual_tolerance=1e-3)
+    runs = [simulate(state, [pant], 30.0, settings,
+                     loads=WindLoads(model, field, 20.0, AerodynamicSettings()), local_newton=ln)
+            for ln in (True, False)]
+    assert runs[0].solver["local_iterations_total"] > 0
+    assert np.abs(runs[0].contact_force - runs[1].contact_force).max() < 1e-3
+    assert np.abs(runs[0].contact_y - runs[1].contact_y).max() < 1e-7
