@@ -100,7 +100,7 @@ def _bending_matrix(L, H):
             H[a, b] = H[b, a]
 
 
-# Elements per batch of beam_internal_force: the scratch (2 x 12 x 64 doubles) stays in L1.
+# Elements per batch of beam_internal_force: the scratch (~40 x 64 doubles) stays in L1.
 _BEAM_BATCH = 64
 # Unsigned indices: numba skips its negative-index wraparound test (every index is >= 0 here).
 _U = np.uint64
@@ -129,6 +129,7 @@ def beam_internal_force(q, dofs, L0, EA, EI, gx, gw, out):
     X = np.empty((12, _BEAM_BATCH))  # element coordinates, X[k, j] = q[dofs[e0 + j, k]]
     F = np.empty((12, _BEAM_BATCH))  # element forces
     inv_L = np.empty(_BEAM_BATCH)
+    Hs = np.empty((3 * ng, _BEAM_BATCH))  # h (3 components) of every Gauss point
     for e0 in range(0, n_e, _BEAM_BATCH):
         m = min(_BEAM_BATCH, n_e - e0)
         for j in range(m):
@@ -136,8 +137,7 @@ def beam_internal_force(q, dofs, L0, EA, EI, gx, gw, out):
             for k in range(12):
                 X[_U(k), _U(j)] = q[_U(dofs[e, _U(k)])]
             inv_L[_U(j)] = 1.0 / L0[e]
-        F[:, :] = 0.0
-        # axial: int EA (1 - 1/|r'|) r' . dr'/de dchi
+        # axial: h = EA w L0 (1 - 1/|r'|) r' at every Gauss point, then F_ka = sum_g S_a' h_g
         for ig in range(ng):
             s0 = A[_U(ig), _U(0)]
             a1 = A[_U(ig), _U(1)]
@@ -155,9 +155,23 @@ def beam_internal_force(q, dofs, L0, EA, EI, gx, gw, out):
                 g2 = a0 * X[2, uj] + a1 * X[5, uj] + a2 * X[8, uj] + a3 * X[11, uj]
                 nrm = np.sqrt(g0 * g0 + g1 * g1 + g2 * g2)
                 fac = w * L0[e] * EA[e] * (1.0 - 1.0 / nrm)
-                h0 = fac * g0
-                h1 = fac * g1
-                h2 = fac * g2
+                Hs[_U(3 * ig), uj] = fac * g0
+                Hs[_U(3 * ig + 1), uj] = fac * g1
+                Hs[_U(3 * ig + 2), uj] = fac * g2
+        F[:, :] = 0.0
+        for ig in range(ng):
+            s0 = A[_U(ig), _U(0)]
+            a1 = A[_U(ig), _U(1)]
+            s2 = A[_U(ig), _U(2)]
+            a3 = A[_U(ig), _U(3)]
+            for j in range(m):
+                uj = _U(j)
+                iL = inv_L[uj]
+                a0 = s0 * iL
+                a2 = s2 * iL
+                h0 = Hs[_U(3 * ig), uj]
+                h1 = Hs[_U(3 * ig + 1), uj]
+                h2 = Hs[_U(3 * ig + 2), uj]
                 F[0, uj] += a0 * h0
                 F[1, uj] += a0 * h1
                 F[2, uj] += a0 * h2
