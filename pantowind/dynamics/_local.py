@@ -35,7 +35,7 @@ from ..catenary import _kernels as cat_kern
 # before the window is rebuilt [m]. Chosen from the measured residual extent (docs/dynamics.md).
 WINDOW_BEHIND = 140.0
 WINDOW_AHEAD = 40.0
-WINDOW_TRAVEL = 10.0
+WINDOW_TRAVEL = 20.0
 # Residual left outside that window after a global correction sits in a few fixed places (under
 # gusts: the stitch wires at the supports). Those places join the window as cells of this length,
 # widened by the margin on both sides, while the window stays where it is.

@@ -39,6 +39,7 @@ from scipy.linalg import lapack
 from ..errors import ConfigError, SimulationError
 from . import _kernels as kern
 from ._local import LocalPhase, supports_local_phase
+from ._step import newmark_predict, newmark_update, newmark_velocity
 from .pantograph import Pantograph
 from .result import RunResult
 
@@ -816,6 +817,8 @@ def _simulate(
     corr = np.zeros(free.size)
     extrapolate = bool(settings.extrapolate_predictor)
     a_prev = np.zeros(free.size)
+    a_hat = np.zeros(free.size)
+    v_hat = np.zeros(free.size)
     mass.sort_indices()
     damping.sort_indices()
     c_hat_v = (1.0 - gamma / beta)
@@ -839,22 +842,13 @@ def _simulate(
     perf = _time.process_time  # CPU time: the split stays meaningful on a loaded machine
     for n in range(1, n_steps + 1):
         t = n * h
-        # Newmark quantities depending only on step n
-        v_n = v[free]
-        a_n = a[free]
-        a_hat = c_ahat_v * v_n + c_ahat_a * a_n
-        v_hat = c_hat_v * v_n + c_hat_a * a_n
+        # Newmark quantities depending only on step n, and the predictor (constant acceleration,
+        # or linearly extrapolated acceleration): a_hat, v_hat, delta, q += delta
+        newmark_predict(free, v, a, a_prev, q, a_hat, v_hat, delta, h, beta, c_hat_v, c_hat_a,
+                        c_ahat_v, c_ahat_a, extrapolate, n == 1)
         up_ahat = c_ahat_v * up_v + c_ahat_a * up_a
         up_vhat = c_hat_v * up_v + c_hat_a * up_a
         bp = np.einsum("pij,pj->pi", pm, up_ahat) + opa * np.einsum("pij,pj->pi", pc, up_vhat)
-        # predictor: constant acceleration, or (option) linearly extrapolated acceleration
-        if extrapolate and n > 1:
-            delta[:] = h * v_n + h * h * (0.5 * a_n + beta * (a_n - a_prev))
-        else:
-            delta[:] = h * v_n + 0.5 * h * h * a_n
-        if extrapolate:
-            a_prev = a_n
-        kern.scatter_add(free, delta, q)
         du = h * up_v + 0.5 * h * h * up_a
         u = u + du
         tui = settings.tangent_update_interval
@@ -880,7 +874,7 @@ def _simulate(
                 outside_ok = False
                 in_local = False
                 if loads is not None:
-                    v[free] = a1 * delta + v_hat
+                    newmark_velocity(free, delta, v_hat, a1, v)
                 incremental = it > 0 and solver_is_s and coupling is None and free.size
                 if incremental:
                     f_int, f_int_old = f_int_old, f_int
@@ -983,8 +977,7 @@ def _simulate(
             it += 1
         iters_total += it
         iters_max = max(iters_max, it)
-        a[free] = a0 * delta + a_hat
-        v[free] = a1 * delta + v_hat
+        newmark_update(free, delta, a_hat, v_hat, a0, a1, a, v)
         up_a = a0 * du + up_ahat
         up_v = a1 * du + up_vhat
         if alpha != 0.0:
