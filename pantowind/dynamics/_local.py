@@ -36,6 +36,10 @@ from ..catenary import _kernels as cat_kern
 WINDOW_BEHIND = 140.0
 WINDOW_AHEAD = 40.0
 WINDOW_TRAVEL = 20.0
+# After the first local correction the residual is within ~10 m of the pantograph: the later
+# iterations use this smaller window when the residual outside it is within the tolerance.
+SMALL_BEHIND = 30.0
+SMALL_AHEAD = 15.0
 # Residual left outside that window after a global correction sits in a few fixed places (under
 # gusts: the stitch wires at the supports). Those places join the window as cells of this length,
 # widened by the margin on both sides, while the window stays where it is.
@@ -137,10 +141,11 @@ def _update(d_ptr, d_idx, d_data, c, r_free, r_free_idx, r_glob, r_in_w, opa, e_
 class LocalWindow:
     """The window's DOF sets, its factor and its element subsets (built by :class:`LocalPhase`)."""
 
-    def __init__(self, phase: LocalPhase, centres: np.ndarray, hot: frozenset = frozenset()):
+    def __init__(self, phase: LocalPhase, centres: np.ndarray, hot: frozenset = frozenset(),
+                 behind: float | None = None, ahead: float | None = None):
         model = phase.model
-        lo = centres - phase.behind
-        hi = centres + phase.ahead + phase.travel
+        lo = centres - (phase.behind if behind is None else behind)
+        hi = centres + (phase.ahead if ahead is None else ahead) + phase.travel
         self.centres = centres.copy()
         self.hot = hot
         cells = np.array(sorted(hot), dtype=float)
@@ -221,17 +226,43 @@ class LocalPhase:
         self.fe_new = np.zeros(n)
         self.fe_old = np.zeros(n)
         self.window: LocalWindow | None = None
+        self.small: LocalWindow | None = None
         self.setups = 0
+        self.hot_setups = 0
         self.iterations = 0
 
     def window_for(self, x_p: np.ndarray) -> LocalWindow:
         """The window for pantographs at ``x_p`` (n_p,) m, rebuilt when they have moved on."""
         w = self.window
         if w is None or np.any(x_p > w.centres + self.travel) or np.any(x_p < w.centres):
-            w = LocalWindow(self, np.asarray(x_p, dtype=float))
+            x_p = np.asarray(x_p, dtype=float)
+            w = LocalWindow(self, x_p)
             self.window = w
+            self.small = LocalWindow(self, x_p, behind=SMALL_BEHIND, ahead=SMALL_AHEAD)
             self.setups += 1
         return w
+
+    def select(self, x_p: np.ndarray, r_free: np.ndarray, tol: float, allow_hot: bool,
+               current: LocalWindow | None, current_ok: bool) -> LocalWindow | None:
+        """The window to iterate on next: the small one, else the large one (widened by hot
+        spots when ``allow_hot``), whichever has the residual outside it within ``tol``; None
+        when neither has (a global iteration is needed). ``current``/``current_ok``: the window
+        of the last local correction and whether the residual outside it is known within tol."""
+        w = self.window_for(x_p)
+        small = self.small
+        if current is small and current_ok:
+            return small
+        if _max_abs_masked(r_free, small.in_w_free) <= tol:
+            return small
+        if current is w and current_ok:
+            return w
+        if _max_abs_masked(r_free, w.in_w_free) <= tol:
+            return w
+        if allow_hot and self.add_hot_spots(r_free, tol):
+            w = self.window
+            if _max_abs_masked(r_free, w.in_w_free) <= tol:
+                return w
+        return None
 
     def add_hot_spots(self, r_free: np.ndarray, tol: float) -> bool:
         """Widen the window by the cells holding the residual above ``tol`` outside it (only when
@@ -247,7 +278,7 @@ class LocalPhase:
         if not cells or len(w.hot) + len(cells) > MAX_HOT_CELLS:
             return False
         self.window = LocalWindow(self, w.centres, w.hot | cells)
-        self.setups += 1
+        self.hot_setups += 1
         return True
 
     def outside_max(self, w: LocalWindow, r_free: np.ndarray) -> float:

@@ -38,6 +38,7 @@ from scipy.linalg import lapack
 
 from ..errors import ConfigError, SimulationError
 from . import _kernels as kern
+from . import _residual
 from ._local import LocalPhase, supports_local_phase
 from ._step import newmark_predict, newmark_update, newmark_velocity
 from .pantograph import Pantograph
@@ -628,6 +629,10 @@ def _simulate(
     k_csr.sum_duplicates()
     m_ptr, m_idx = m_csr.indptr.astype(np.int32), m_csr.indices.astype(np.int32)
     k_ptr, k_idx = k_csr.indptr.astype(np.int32), k_csr.indices.astype(np.int32)
+    try:  # symmetric 3x3 block storage (_residual.py); the CSR kernels work for any M, K0
+        res_op = _residual.ResidualOperator(m_csr, k_csr, free) if free.size else None
+    except ValueError:
+        res_op = None
     t_setup = _time.perf_counter()
     s_mat = (d_mat + opa * k0).tocsr()
     method = _choose_solver(s_mat, settings.linear_solver) if free.size else "band"
@@ -867,12 +872,12 @@ def _simulate(
         coupling = None
         max_it = int(settings.max_iterations)
         evaluated = False  # True when a local iteration has already updated the residual
-        in_local = False
+        w_cur = None  # window of the last local correction
         outside_ok = False
         while True:
             if not evaluated:
                 outside_ok = False
-                in_local = False
+                w_cur = None
                 if loads is not None:
                     newmark_velocity(free, delta, v_hat, a1, v)
                 incremental = it > 0 and solver_is_s and coupling is None and free.size
@@ -888,14 +893,24 @@ def _simulate(
                 t_contact += t2 - t1
                 if incremental:
                     # exact update from the last correction: reads M only, not K0 (docs/dynamics.md)
-                    rmax = kern.residual_increment(m_ptr, m_idx, m_csr.data, free, corr, c_m,
-                                                   inc_scale, opa, f_int, f_int_old, f_ext,
-                                                   f_ext_old, r_free)
+                    if res_op is not None:
+                        rmax = _residual.residual_increment(
+                            *res_op.increment_arrays, corr, c_m, inc_scale, opa, f_int,
+                            f_int_old, f_ext, f_ext_old, r_free)
+                    else:
+                        rmax = kern.residual_increment(m_ptr, m_idx, m_csr.data, free, corr,
+                                                       c_m, inc_scale, opa, f_int, f_int_old,
+                                                       f_ext, f_ext_old, r_free)
                 else:
-                    rmax = kern.residual_split(m_ptr, m_idx, m_csr.data, k_ptr, k_idx,
-                                               k_csr.data, free, delta, a_hat, v_hat, a0, a1, ra,
-                                               rb, opa, alpha, f_int, f_ext, g_prev, work_a,
-                                               work_v, r_free)
+                    if res_op is not None:
+                        rmax = _residual.residual_split(
+                            *res_op.split_arrays, delta, a_hat, v_hat, a0, a1, ra, rb, opa,
+                            alpha, f_int, f_ext, g_prev, r_free)
+                    else:
+                        rmax = kern.residual_split(m_ptr, m_idx, m_csr.data, k_ptr, k_idx,
+                                                   k_csr.data, free, delta, a_hat, v_hat, a0, a1,
+                                                   ra, rb, opa, alpha, f_int, f_ext, g_prev,
+                                                   work_a, work_v, r_free)
                 rpmax = kern.pantograph_residual(pm, pc, pk, n_mass, du, u, bp, fc, f0, fair,
                                                  gp_prev, a0, a1, opa, alpha, fp, rp)
             if not (math.isfinite(rmax) and math.isfinite(rpmax)):
@@ -931,22 +946,13 @@ def _simulate(
                 refactor_coupling = True
                 max_it = it + int(settings.max_iterations)
             if local is not None and coupling is None and not refactored:
-                w_before = local.window
-                w = local.window_for(x_p)
-                if w is not w_before:
-                    in_local = outside_ok = False
-                if not outside_ok:
-                    outside_ok = local.outside_max(w, r_free) <= tol
-                    if not outside_ok and it > 0 and local.add_hot_spots(r_free, tol):
-                        w = local.window
-                        in_local = False
-                        outside_ok = local.outside_max(w, r_free) <= tol
-                if outside_ok:
+                w = local.select(x_p, r_free, tol, it > 0, w_cur, outside_ok)
+                if w is not None:
                     # the rest of the residual lies in the window: iterate there only (_local.py)
                     t3 = perf()
-                    if not in_local:
+                    if w is not w_cur:
                         local.begin(w, t, q, v, contact_into)
-                        in_local = True
+                        w_cur = w
                     kern.pantograph_update(p_inv, n_mass, touch, rp, du, u)
                     rmax, rmax_out = local.iterate(w, t, q, v, delta, v_hat, a1, opa, r_free,
                                                    f_int, f_ext, contact_into, set_v)
@@ -1014,7 +1020,7 @@ def _simulate(
         "solve_time_s": t_solve,
         "local_phase_time_s": t_local,
         "local_iterations_total": int(local.iterations) if local is not None else 0,
-        "local_window_setups": int(local.setups) if local is not None else 0,
+        "local_window_setups": int(local.setups + local.hot_setups) if local is not None else 0,
         "dropper_slack_samples": int(n_slack_events),
         "min_dropper_force_N": float(min_dropper_force) if has_droppers else 0.0,
     }
@@ -1026,6 +1032,7 @@ def _simulate(
         "record_interval": h * every,
         "integrator": settings.integrator,
         "linear_solver": method,
+        "residual_storage": "block3-symmetric" if res_op is not None else "csr",
         "hht_alpha": alpha,
         "contact_stiffness": kc,
         "rayleigh_alpha": ra,
