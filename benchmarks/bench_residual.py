@@ -23,6 +23,58 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 import numpy as np  # noqa: E402
 import scipy.sparse as sp  # noqa: E402
+from numba import njit  # noqa: E402
+
+_U = np.uint64
+
+
+# ------------------------------------------------------------------ second baseline
+@njit(cache=True, error_model="numpy")
+def csr_unsigned_split(m_ptr, m_idx, m_data, k_ptr, k_idx, k_data, free, delta, a_hat, v_hat, a0,
+                       a1, ray_a, ray_b, opa, alpha, f_int, f_ext, g_prev, work_a, work_v, out):
+    """``_kernels.residual_split`` with every index cast to unsigned (no wraparound test): the
+    CSR storage kept, to separate the gain of the block storage from that of the indices."""
+    n = free.shape[0]
+    for j in range(n):
+        v = a1 * delta[_U(j)] + v_hat[_U(j)]
+        work_a[_U(j)] = a0 * delta[_U(j)] + a_hat[_U(j)] + opa * ray_a * v
+        work_v[_U(j)] = opa * ray_b * v
+    rmax = 0.0
+    for i in range(n):
+        acc = 0.0
+        for k in range(m_ptr[_U(i)], m_ptr[_U(i + 1)]):
+            acc += m_data[_U(k)] * work_a[_U(m_idx[_U(k)])]
+        for k in range(k_ptr[_U(i)], k_ptr[_U(i + 1)]):
+            acc += k_data[_U(k)] * work_v[_U(k_idx[_U(k)])]
+        g = _U(free[_U(i)])
+        r = acc + opa * (f_int[g] - f_ext[g]) - alpha * g_prev[_U(i)]
+        out[_U(i)] = r
+        if not np.isfinite(r):
+            return np.inf
+        if abs(r) > rmax:
+            rmax = abs(r)
+    return rmax
+
+
+@njit(cache=True, error_model="numpy")
+def csr_unsigned_increment(m_ptr, m_idx, m_data, free, corr, c_m, scale, opa, f_int, f_int_old,
+                           f_ext, f_ext_old, r):
+    """``_kernels.residual_increment`` with unsigned indices (see above)."""
+    n = free.shape[0]
+    rmax = 0.0
+    for i in range(n):
+        acc = 0.0
+        for k in range(m_ptr[_U(i)], m_ptr[_U(i + 1)]):
+            acc += m_data[_U(k)] * corr[_U(m_idx[_U(k)])]
+        g = _U(free[_U(i)])
+        df = f_int[g] - f_int_old[g] - f_ext[g] + f_ext_old[g]
+        val = scale * (r[_U(i)] + c_m * acc) + opa * df
+        r[_U(i)] = val
+        if not np.isfinite(val):
+            return np.inf
+        if abs(val) > rmax:
+            rmax = abs(val)
+    return rmax
 
 
 def _best(fn, calls: int, repeats: int) -> float:
@@ -108,6 +160,17 @@ def main() -> None:
         return residual_increment(*op.increment_arrays, corr, c_m, scale, opa, f_int, f_int_old,
                                   f_ext, f_ext_old, r_new)
 
+    def split_u():
+        return csr_unsigned_split(m_ptr, m_idx, m_csr.data, k_ptr, k_idx, k_csr.data, free,
+                                  delta, a_hat, v_hat, a0, a1, ra, rb, opa, alpha, f_int, f_ext,
+                                  g_prev, work_a, work_v, out_u)
+
+    def inc_u():
+        return csr_unsigned_increment(m_ptr, m_idx, m_csr.data, free, corr, c_m, scale, opa,
+                                      f_int, f_int_old, f_ext, f_ext_old, r_u)
+
+    out_u, r_u = np.empty(n), r0.copy()
+    split_u(), inc_u()
     rs_old, rs_new = split_old(), split_new()
     ri_old, ri_new = inc_old(), inc_new()  # also compiles
     a = a0 * delta + a_hat
@@ -137,12 +200,15 @@ def main() -> None:
     print(f"return values: split {rs_old:.9e} / {rs_new:.9e}, increment {ri_old:.9e} / "
           f"{ri_new:.9e}")
     print(f"max |new - old| / summed magnitudes: split {d_split:.1e}, increment {d_inc:.1e}")
-    print(f"CPU ms per call (best of {args.repeats} x {args.calls}):")
-    for name, old, new in (("residual_split", split_old, split_new),
-                           ("residual_increment", inc_old, inc_new)):
+    print(f"CPU ms per call (best of {args.repeats} x {args.calls}); old = _kernels (CSR), "
+          f"csr-u = the same CSR with unsigned indices, new = _residual (blocks):")
+    for name, old, uns, new in (("residual_split", split_old, split_u, split_new),
+                                ("residual_increment", inc_old, inc_u, inc_new)):
         t_old = _best(old, args.calls, args.repeats)
+        t_uns = _best(uns, args.calls, args.repeats)
         t_new = _best(new, args.calls, args.repeats)
-        print(f"  {name:20s} old {t_old:7.3f}  new {t_new:7.3f}  ({t_old / t_new:.2f}x)")
+        print(f"  {name:20s} old {t_old:7.3f}  csr-u {t_uns:7.3f}  new {t_new:7.3f}  "
+              f"(old/new {t_old / t_new:.2f}x)")
 
 
 if __name__ == "__main__":
