@@ -9,7 +9,16 @@ the model's Rayleigh coefficients). Times are CPU seconds of this process
 numba compilation excluded. Also printed: the largest difference new vs old relative to the
 summed magnitudes of each entry's terms (rounding only: expect ~1e-16).
 
-Run: ``.venv/bin/python benchmarks/bench_residual.py [--preset chengdu-chongqing]``
+With ``--end-to-end LENGTH`` it then runs ``simulate`` (sss400-cc378 at 378 km/h, dt 1 ms, LENGTH
+metres from 25 m after the first support) alternately with the CSR and the block kernels (twice
+each, after a warm-up) and prints CPU ms per step and the largest differences of the recorded
+histories. Whatever ``simulate.py`` does by itself: if it calls ``_residual`` (through
+``ResidualOperator``) the CSR runs make the operator raise ``ValueError`` (its CSR fallback); if
+it calls only ``_kernels``, the block runs replace ``kern.residual_split``/``residual_increment``
+by wrappers that build a ``ResidualOperator`` from the CSR arrays on the first call.
+
+Run: ``.venv/bin/python benchmarks/bench_residual.py [--preset chengdu-chongqing]
+[--end-to-end 100]``
 """
 
 from __future__ import annotations
@@ -93,6 +102,8 @@ def main() -> None:
     parser.add_argument("--preset", default="chengdu-chongqing")
     parser.add_argument("--calls", type=int, default=200)
     parser.add_argument("--repeats", type=int, default=7)
+    parser.add_argument("--end-to-end", type=float, default=0.0, metavar="LENGTH",
+                        help="also time simulate() over LENGTH m with CSR vs block kernels")
     args = parser.parse_args()
 
     from pantowind.catenary import build_model, find_static_state, load_design
@@ -209,6 +220,82 @@ def main() -> None:
         t_new = _best(new, args.calls, args.repeats)
         print(f"  {name:20s} old {t_old:7.3f}  csr-u {t_uns:7.3f}  new {t_new:7.3f}  "
               f"(old/new {t_old / t_new:.2f}x)")
+    if args.end_to_end > 0.0:
+        _end_to_end(state, args.end_to_end)
+
+
+def _end_to_end(state, length: float) -> None:
+    import importlib
+
+    from pantowind.dynamics import SimulationSettings, _residual, load_pantograph, simulate
+
+    sim = importlib.import_module("pantowind.dynamics.simulate")
+    kern = sim.kern
+    csr_split, csr_inc = kern.residual_split, kern.residual_increment
+    block_op = _residual.ResidualOperator
+    integrated = hasattr(sim, "_residual")
+    ops: dict = {}
+
+    def refuse(*_a, **_k):
+        raise ValueError("CSR run of bench_residual")
+
+    def split_wrapper(m_ptr, m_idx, m_data, k_ptr, k_idx, k_data, free, delta, a_hat, v_hat, a0,
+                      a1, ra, rb, opa, alpha, f_int, f_ext, g_prev, work_a, work_v, out):
+        op = ops.get(id(m_data))
+        if op is None:
+            n = free.size
+            op = block_op(sp.csr_matrix((m_data, m_idx, m_ptr), shape=(n, n)),
+                          sp.csr_matrix((k_data, k_idx, k_ptr), shape=(n, n)), free)
+            ops.clear()
+            ops[id(m_data)] = op
+        return _residual.residual_split(*op.split_arrays, delta, a_hat, v_hat, a0, a1, ra, rb,
+                                        opa, alpha, f_int, f_ext, g_prev, out)
+
+    def inc_wrapper(m_ptr, m_idx, m_data, free, corr, c_m, scale, opa, f_int, f_int_old, f_ext,
+                    f_ext_old, r):
+        op = ops[id(m_data)]  # a split always comes first in a step
+        return _residual.residual_increment(*op.increment_arrays, corr, c_m, scale, opa, f_int,
+                                            f_int_old, f_ext, f_ext_old, r)
+
+    def use(mode: str) -> None:
+        kern.residual_split, kern.residual_increment = csr_split, csr_inc
+        _residual.ResidualOperator = block_op
+        if mode == "csr" and integrated:
+            _residual.ResidualOperator = refuse
+        elif mode == "blocks" and not integrated:
+            kern.residual_split, kern.residual_increment = split_wrapper, inc_wrapper
+
+    model = state.model
+    settings = SimulationSettings()
+    x0 = float(sorted(model.support_x)[0]) + 25.0
+    settings.start_x, settings.end_x = x0, x0 + length
+    warm = SimulationSettings(**{**settings.__dict__, "end_x": x0 + 5.0})
+    pantograph = load_pantograph("sss400-cc378")
+    speed = 378.0 / 3.6
+    print(f"end to end: simulate over {length:g} m at 378 km/h, dt {settings.time_step:g} s "
+          f"(simulate.py {'calls' if integrated else 'does not call'} _residual)")
+    first = {}
+    try:
+        for mode in ("csr", "blocks", "csr", "blocks"):
+            use(mode)
+            simulate(state, [pantograph], speed, warm)
+            t0 = time.process_time()
+            res = simulate(state, [pantograph], speed, settings)
+            cpu = time.process_time() - t0
+            s = res.solver
+            print(f"  {mode:6s} CPU {cpu:6.2f} s, {s['n_steps']} steps, "
+                  f"{1e3 * cpu / s['n_steps']:.2f} ms per step, "
+                  f"{s['newton_iterations_mean']:.3f} Newton it./step, storage "
+                  f"{res.attrs.get('residual_storage', '-')}")
+            first.setdefault(mode, res)
+    finally:
+        use("csr")
+        _residual.ResidualOperator = block_op
+    a, b = first["csr"], first["blocks"]
+    for name in ("contact_force", "head_z", "support_uplift"):
+        x, y = np.asarray(getattr(a, name)), np.asarray(getattr(b, name))
+        print(f"  {name}: max |blocks - csr| {np.max(np.abs(x - y)):.2e} (max |csr| "
+              f"{np.max(np.abs(x)):.4g})")
 
 
 if __name__ == "__main__":
