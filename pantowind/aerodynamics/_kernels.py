@@ -34,39 +34,10 @@ def gusts_at_time(velocity, k, a, out):
             out[p, c] = (1.0 - a) * velocity[c, p, k] + a * velocity[c, p, k1]
 
 
-@njit(cache=True, inline="always", error_model="numpy")
-def _normal_wind(vx, vy, vz, tx, ty, tz):
-    """Part of the relative wind (vx, vy, vz) normal to the unit axis t, and its square norm.
-
-    The axial part carries no load (independence principle / cosine law).
-    """
-    va = vx * tx + vy * ty + vz * tz
-    nx = vx - va * tx
-    ny = vy - va * ty
-    nz = vz - va * tz
-    return nx, ny, nz, nx * nx + ny * ny + nz * nz
-
-
-@njit(cache=True, inline="always", error_model="numpy")
-def _section_frame(tx, ty, tz):
-    """Section axes (Eq. 13): e_y horizontal normal to the axis t, e_z = t x e_y ("up")."""
-    h = math.sqrt(tx * tx + ty * ty)
-    if h > 1e-9:
-        ey0 = -ty / h
-        ey1 = tx / h
-        ey2 = 0.0
-    else:  # axis vertical: global y made normal to the axis
-        ey0 = -ty * tx
-        ey1 = 1.0 - ty * ty
-        ey2 = -ty * tz
-        hn = math.sqrt(ey0 * ey0 + ey1 * ey1 + ey2 * ey2)
-        ey0 /= hn
-        ey1 /= hn
-        ey2 /= hn
-    ez0 = ty * ey2 - tz * ey1
-    ez1 = tz * ey0 - tx * ey2
-    ez2 = tx * ey1 - ty * ey0
-    return ey0, ey1, ey2, ez0, ez1, ez2
+# Beams per batch of add_wire_loads: its scratch (~25 arrays of 3 x 64 doubles) stays in L1/L2.
+_BATCH = 64
+# Unsigned indices: numba skips its negative-index wraparound test (every index is >= 0 here).
+_U = np.uint64
 
 
 @njit(cache=True, error_model="numpy")
@@ -107,146 +78,348 @@ def add_wire_loads(
     gust : (n_points, 3) gusts (u, v, w) [m/s] at the current time; an element's Gauss point g
     takes ``(1 - wx) gust[i0] + wx gust[i1]`` (``beam_i0[e, g]`` etc., precomputed from the
     reference x of the point along its wind layer). half_rho : 0.5 rho [kg/m^3].
-    beam_* : (n_b, ...) ANCF elements; drop_* : (n_d, ...) droppers. gp_xi, gp_w : Gauss points
-    and weights on [0, 1]. Coefficient curves: see module docstring.
+    beam_* : (n_b, ...) ANCF elements; drop_* : (n_d, ...) droppers (any subsets of the model's).
+    gp_xi, gp_w : Gauss points and weights on [0, 1]. Coefficient curves: see module docstring.
+
+    Beams go in runs of up to ``_BATCH`` consecutive elements of one section set, gathered into
+    structure-of-arrays scratch (Gauss point x element), so that the arithmetic of a run (square
+    roots and divisions included) vectorises across elements; ``atan2`` and table look-ups stay
+    scalar. Every Gauss point gets the same sequence of floating-point operations as in a plain
+    point-by-point loop, and ``f`` receives each element's contributions in element and
+    Gauss-point order, so the result is bitwise that of the plain loop (kept as the baseline in
+    benchmarks/bench_windkernel.py).
     """
     n_g = gp_xi.shape[0]
     n_poly = poly.shape[1]
-    p = np.empty(3)
-    for e in range(beam_dofs.shape[0]):
-        d = beam_dofs[e]
-        L0 = beam_L0[e]
-        half_rho_d = half_rho * beam_diameter[e]
-        s = beam_set[e]
+    # shape functions at the Gauss points; s2, s4 are L0 * P2, L0 * P4 and d1 = A1 / L0, d3 = -d1
+    # per element (-A1 is 6 xi - 6 xi^2 exactly: IEEE subtraction is sign-symmetric)
+    S1 = np.empty(n_g)
+    P2 = np.empty(n_g)
+    S3 = np.empty(n_g)
+    P4 = np.empty(n_g)
+    A1 = np.empty(n_g)
+    D2 = np.empty(n_g)
+    D4 = np.empty(n_g)
+    for g in range(n_g):
+        xi = gp_xi[g]
+        xi2 = xi * xi
+        xi3 = xi2 * xi
+        S1[g] = 1.0 - 3.0 * xi2 + 2.0 * xi3
+        P2[g] = xi - 2.0 * xi2 + xi3
+        S3[g] = 3.0 * xi2 - 2.0 * xi3
+        P4[g] = xi3 - xi2
+        A1[g] = -6.0 * xi + 6.0 * xi2
+        D2[g] = 1.0 - 4.0 * xi + 3.0 * xi2
+        D4[g] = 3.0 * xi2 - 2.0 * xi
+    nb = _BATCH
+    X = np.empty((12, nb))  # element coordinates, X[k, j] = q[beam_dofs[e0 + j, k]]
+    V = np.empty((12, nb))  # their rates
+    Lb = np.empty(nb)
+    HD = np.empty(nb)  # 0.5 rho D
+    GU = np.empty((n_g, nb))  # gusts at the Gauss points
+    GV = np.empty((n_g, nb))
+    GW = np.empty((n_g, nb))
+    JAC = np.empty((n_g, nb))  # |r'|
+    TX = np.empty((n_g, nb))  # unit axis
+    TY = np.empty((n_g, nb))
+    TZ = np.empty((n_g, nb))
+    NX = np.empty((n_g, nb))  # relative wind normal to the axis
+    NY = np.empty((n_g, nb))
+    NZ = np.empty((n_g, nb))
+    UR2 = np.empty((n_g, nb))  # its square norm
+    PX = np.empty((n_g, nb))  # Gauss weight x current length x load per metre
+    PY = np.empty((n_g, nb))
+    PZ = np.empty((n_g, nb))
+    HH = np.empty(nb)  # contact-wire section frame and attack angle at one Gauss point
+    EY0 = np.empty(nb)
+    EY1 = np.empty(nb)
+    EY2 = np.empty(nb)
+    AY = np.empty(nb)
+    AZ = np.empty(nb)
+    SIDE = np.empty(nb)
+    BETA = np.empty(nb)
+    BB = np.empty(nb)
+    CD = np.empty(nb)
+    CL = np.empty(nb)
+    n_b = beam_dofs.shape[0]
+    e0 = 0
+    while e0 < n_b:
+        s = beam_set[_U(e0)]
+        m = 1
+        while m < nb and e0 + m < n_b and beam_set[_U(e0 + m)] == s:
+            m += 1
+        # gather
+        for j in range(m):
+            e = _U(e0 + j)
+            uj = _U(j)
+            for k in range(12):
+                i = _U(beam_dofs[e, _U(k)])
+                X[_U(k), uj] = q[i]
+                V[_U(k), uj] = qdot[i]
+            Lb[uj] = beam_L0[e]
+            HD[uj] = half_rho * beam_diameter[e]
+            for g in range(n_g):
+                ug = _U(g)
+                i0 = _U(beam_i0[e, ug])
+                i1 = _U(beam_i1[e, ug])
+                wx = beam_wx[e, ug]
+                GU[ug, uj] = (1.0 - wx) * gust[i0, 0] + wx * gust[i1, 0]
+                GV[ug, uj] = (1.0 - wx) * gust[i0, 1] + wx * gust[i1, 1]
+                GW[ug, uj] = (1.0 - wx) * gust[i0, 2] + wx * gust[i1, 2]
+        # axis, wire velocity, relative wind normal to the axis (Eq. 17); a point with |r'| = 0
+        # gives NaN here and is skipped at the scatter, as is one with no normal wind
         for g in range(n_g):
-            xi = gp_xi[g]
-            xi2 = xi * xi
-            xi3 = xi2 * xi
-            s1 = 1.0 - 3.0 * xi2 + 2.0 * xi3
-            s2 = L0 * (xi - 2.0 * xi2 + xi3)
-            s3 = 3.0 * xi2 - 2.0 * xi3
-            s4 = L0 * (xi3 - xi2)
-            # d/dchi = (d/dxi) / L0
-            d1 = (-6.0 * xi + 6.0 * xi2) / L0
-            d2 = 1.0 - 4.0 * xi + 3.0 * xi2
-            d3 = (6.0 * xi - 6.0 * xi2) / L0
-            d4 = 3.0 * xi2 - 2.0 * xi
-            rp0 = d1 * q[d[0]] + d2 * q[d[3]] + d3 * q[d[6]] + d4 * q[d[9]]
-            rp1 = d1 * q[d[1]] + d2 * q[d[4]] + d3 * q[d[7]] + d4 * q[d[10]]
-            rp2 = d1 * q[d[2]] + d2 * q[d[5]] + d3 * q[d[8]] + d4 * q[d[11]]
-            jac = math.sqrt(rp0 * rp0 + rp1 * rp1 + rp2 * rp2)
-            if jac == 0.0:
-                continue
-            v0 = s1 * qdot[d[0]] + s2 * qdot[d[3]] + s3 * qdot[d[6]] + s4 * qdot[d[9]]
-            v1 = s1 * qdot[d[1]] + s2 * qdot[d[4]] + s3 * qdot[d[7]] + s4 * qdot[d[10]]
-            v2 = s1 * qdot[d[2]] + s2 * qdot[d[5]] + s3 * qdot[d[8]] + s4 * qdot[d[11]]
-            i0 = beam_i0[e, g]
-            i1 = beam_i1[e, g]
-            wx = beam_wx[e, g]
-            gu = (1.0 - wx) * gust[i0, 0] + wx * gust[i1, 0]
-            gv = (1.0 - wx) * gust[i0, 1] + wx * gust[i1, 1]
-            gw = (1.0 - wx) * gust[i0, 2] + wx * gust[i1, 2]
-            tx = rp0 / jac
-            ty = rp1 / jac
-            tz = rp2 / jac
-            nx, ny, nz, ur2 = _normal_wind(gv - v0, mean_speed + gu - v1, gw - v2, tx, ty, tz)
-            if ur2 == 0.0:
-                continue
-            ur = math.sqrt(ur2)
-            if s < 0:
-                # round wire: drag along the relative normal wind, no lift
-                k = half_rho_d * beam_cd[e] * ur
-                p0 = k * nx
-                p1 = k * ny
-                p2 = k * nz
-            else:
-                ey0, ey1, ey2, ez0, ez1, ez2 = _section_frame(tx, ty, tz)
-                a_y = nx * ey0 + ny * ey1 + nz * ey2
-                a_z = nx * ez0 + ny * ez1 + nz * ez2
-                # mirror-symmetric section: wind from -e_y is the mirror image of wind from +e_y
-                side = 1.0
-                if a_y < 0.0:
-                    side = -1.0
-                    a_y = -a_y
-                beta = math.atan2(a_z, a_y)  # Eq. 14
-                cd = 0.0
-                cl = 0.0
+            ug = _U(g)
+            s1 = S1[ug]
+            p2 = P2[ug]
+            s3 = S3[ug]
+            p4 = P4[ug]
+            a1 = A1[ug]
+            d2 = D2[ug]
+            d4 = D4[ug]
+            for j in range(m):
+                uj = _U(j)
+                L0 = Lb[uj]
+                s2 = L0 * p2
+                s4 = L0 * p4
+                d1 = a1 / L0  # d/dchi = (d/dxi) / L0
+                d3 = -d1
+                rp0 = d1 * X[0, uj] + d2 * X[3, uj] + d3 * X[6, uj] + d4 * X[9, uj]
+                rp1 = d1 * X[1, uj] + d2 * X[4, uj] + d3 * X[7, uj] + d4 * X[10, uj]
+                rp2 = d1 * X[2, uj] + d2 * X[5, uj] + d3 * X[8, uj] + d4 * X[11, uj]
+                jac = math.sqrt(rp0 * rp0 + rp1 * rp1 + rp2 * rp2)
+                v0 = s1 * V[0, uj] + s2 * V[3, uj] + s3 * V[6, uj] + s4 * V[9, uj]
+                v1 = s1 * V[1, uj] + s2 * V[4, uj] + s3 * V[7, uj] + s4 * V[10, uj]
+                v2 = s1 * V[2, uj] + s2 * V[5, uj] + s3 * V[8, uj] + s4 * V[11, uj]
+                tx = rp0 / jac
+                ty = rp1 / jac
+                tz = rp2 / jac
+                vx = GV[ug, uj] - v0
+                vy = mean_speed + GU[ug, uj] - v1
+                vz = GW[ug, uj] - v2
+                # the axial part carries no load (independence principle / cosine law)
+                va = vx * tx + vy * ty + vz * tz
+                nx = vx - va * tx
+                ny = vy - va * ty
+                nz = vz - va * tz
+                JAC[ug, uj] = jac
+                TX[ug, uj] = tx
+                TY[ug, uj] = ty
+                TZ[ug, uj] = tz
+                NX[ug, uj] = nx
+                NY[ug, uj] = ny
+                NZ[ug, uj] = nz
+                UR2[ug, uj] = nx * nx + ny * ny + nz * nz
+        if s < 0:
+            # round wire: drag along the relative normal wind, no lift
+            for g in range(n_g):
+                ug = _U(g)
+                w = gp_w[ug]
+                for j in range(m):
+                    uj = _U(j)
+                    k = HD[uj] * beam_cd[_U(e0 + j)] * math.sqrt(UR2[ug, uj])
+                    wgt = w * Lb[uj] * JAC[ug, uj]  # ds = |r'| dchi, dchi = L0 dxi
+                    PX[ug, uj] = wgt * (k * NX[ug, uj])
+                    PY[ug, uj] = wgt * (k * NY[ug, uj])
+                    PZ[ug, uj] = wgt * (k * NZ[ug, uj])
+        else:
+            for g in range(n_g):
+                ug = _U(g)
+                w = gp_w[ug]
+                # section axes (Eq. 13): e_y horizontal normal to the axis, e_z = t x e_y
+                for j in range(m):
+                    uj = _U(j)
+                    tx = TX[ug, uj]
+                    ty = TY[ug, uj]
+                    h = math.sqrt(tx * tx + ty * ty)
+                    HH[uj] = h
+                    EY0[uj] = -ty / h
+                    EY1[uj] = tx / h
+                    EY2[uj] = 0.0
+                for j in range(m):
+                    uj = _U(j)
+                    if not HH[uj] > 1e-9:  # axis vertical: global y made normal to the axis
+                        tx = TX[ug, uj]
+                        ty = TY[ug, uj]
+                        tz = TZ[ug, uj]
+                        ey0 = -ty * tx
+                        ey1 = 1.0 - ty * ty
+                        ey2 = -ty * tz
+                        hn = math.sqrt(ey0 * ey0 + ey1 * ey1 + ey2 * ey2)
+                        EY0[uj] = ey0 / hn
+                        EY1[uj] = ey1 / hn
+                        EY2[uj] = ey2 / hn
+                for j in range(m):
+                    uj = _U(j)
+                    tx = TX[ug, uj]
+                    ty = TY[ug, uj]
+                    tz = TZ[ug, uj]
+                    ey0 = EY0[uj]
+                    ey1 = EY1[uj]
+                    ey2 = EY2[uj]
+                    ez0 = ty * ey2 - tz * ey1
+                    ez1 = tz * ey0 - tx * ey2
+                    ez2 = tx * ey1 - ty * ey0
+                    nx = NX[ug, uj]
+                    ny = NY[ug, uj]
+                    nz = NZ[ug, uj]
+                    a_y = nx * ey0 + ny * ey1 + nz * ey2
+                    a_z = nx * ez0 + ny * ez1 + nz * ez2
+                    # mirror-symmetric section: wind from -e_y is the mirror image of wind from +e_y
+                    SIDE[uj] = -1.0 if a_y < 0.0 else 1.0
+                    AY[uj] = -a_y if a_y < 0.0 else a_y
+                    AZ[uj] = a_z
+                for j in range(m):
+                    uj = _U(j)
+                    BETA[uj] = math.atan2(AZ[uj], AY[uj])  # Eq. 14
                 for which in range(2):  # C_D(beta), C_L(beta): curves 2 s and 2 s + 1
-                    c = 2 * s + which
-                    b = min(max(beta, bmin[c]), bmax[c])
+                    c = _U(2 * s + which)
+                    out = CD if which == 0 else CL
+                    lo_b = bmin[c]
+                    hi_b = bmax[c]
                     if kind[c] == 0:
-                        acc = 0.0
-                        for m in range(n_poly - 1, -1, -1):
-                            acc = acc * b + poly[c, m]
+                        for j in range(m):
+                            uj = _U(j)
+                            BB[uj] = min(max(BETA[uj], lo_b), hi_b)
+                            out[uj] = 0.0
+                        for mm in range(n_poly - 1, -1, -1):  # Horner
+                            pc = poly[c, _U(mm)]
+                            for j in range(m):
+                                uj = _U(j)
+                                out[uj] = out[uj] * BB[uj] + pc
                     else:
-                        lo = 0
-                        hi = tab_n[c] - 1
-                        while hi - lo > 1:
-                            mid = (lo + hi) // 2
-                            if tab_x[c, mid] <= b:
-                                lo = mid
-                            else:
-                                hi = mid
-                        x0 = tab_x[c, lo]
-                        x1 = tab_x[c, hi]
-                        wt = (b - x0) / (x1 - x0) if x1 > x0 else 0.0
-                        acc = (1.0 - wt) * tab_y[c, lo] + wt * tab_y[c, hi]
-                    if which == 0:
-                        cd = acc
-                    else:
-                        cl = acc
-                qd = half_rho_d * ur2  # Eq. 16 with U_r^2 (Eq. 17), per unit length
-                cb = a_y / ur
-                sb = a_z / ur
-                f_y = side * qd * (cd * cb - cl * sb)  # Eq. 18
-                f_z = qd * (cd * sb + cl * cb)
-                p0 = f_y * ey0 + f_z * ez0
-                p1 = f_y * ey1 + f_z * ez1
-                p2 = f_y * ey2 + f_z * ez2
-            # consistent load: int N^T p ds, ds = |r'| dchi, dchi = L0 dxi
-            wgt = gp_w[g] * L0 * jac
-            p[0] = wgt * p0
-            p[1] = wgt * p1
-            p[2] = wgt * p2
+                        for j in range(m):
+                            uj = _U(j)
+                            b = min(max(BETA[uj], lo_b), hi_b)
+                            lo = 0
+                            hi = tab_n[c] - 1
+                            while hi - lo > 1:
+                                mid = (lo + hi) // 2
+                                if tab_x[c, mid] <= b:
+                                    lo = mid
+                                else:
+                                    hi = mid
+                            x0 = tab_x[c, lo]
+                            x1 = tab_x[c, hi]
+                            wt = (b - x0) / (x1 - x0) if x1 > x0 else 0.0
+                            out[uj] = (1.0 - wt) * tab_y[c, lo] + wt * tab_y[c, hi]
+                for j in range(m):
+                    uj = _U(j)
+                    tx = TX[ug, uj]
+                    ty = TY[ug, uj]
+                    tz = TZ[ug, uj]
+                    ey0 = EY0[uj]
+                    ey1 = EY1[uj]
+                    ey2 = EY2[uj]
+                    ez0 = ty * ey2 - tz * ey1
+                    ez1 = tz * ey0 - tx * ey2
+                    ez2 = tx * ey1 - ty * ey0
+                    ur2 = UR2[ug, uj]
+                    ur = math.sqrt(ur2)
+                    qd = HD[uj] * ur2  # Eq. 16 with U_r^2 (Eq. 17), per unit length
+                    cb = AY[uj] / ur
+                    sb = AZ[uj] / ur
+                    cd = CD[uj]
+                    cl = CL[uj]
+                    f_y = SIDE[uj] * qd * (cd * cb - cl * sb)  # Eq. 18
+                    f_z = qd * (cd * sb + cl * cb)
+                    wgt = w * Lb[uj] * JAC[ug, uj]
+                    PX[ug, uj] = wgt * (f_y * ey0 + f_z * ez0)
+                    PY[ug, uj] = wgt * (f_y * ey1 + f_z * ez1)
+                    PZ[ug, uj] = wgt * (f_y * ey2 + f_z * ez2)
+        # consistent loads, element by element and Gauss point by Gauss point
+        for j in range(m):
+            uj = _U(j)
+            e = _U(e0 + j)
+            L0 = Lb[uj]
             for c in range(3):
-                f[d[c]] += s1 * p[c]
-                f[d[3 + c]] += s2 * p[c]
-                f[d[6 + c]] += s3 * p[c]
-                f[d[9 + c]] += s4 * p[c]
+                uc = _U(c)
+                ia = _U(beam_dofs[e, uc])
+                ib = _U(beam_dofs[e, _U(3 + c)])
+                ic = _U(beam_dofs[e, _U(6 + c)])
+                id_ = _U(beam_dofs[e, _U(9 + c)])
+                fa = f[ia]
+                fb = f[ib]
+                fc = f[ic]
+                fd = f[id_]
+                for g in range(n_g):
+                    ug = _U(g)
+                    if JAC[ug, uj] == 0.0 or UR2[ug, uj] == 0.0:
+                        continue
+                    if c == 0:
+                        pcmp = PX[ug, uj]
+                    elif c == 1:
+                        pcmp = PY[ug, uj]
+                    else:
+                        pcmp = PZ[ug, uj]
+                    fa += S1[ug] * pcmp
+                    fb += (L0 * P2[ug]) * pcmp
+                    fc += S3[ug] * pcmp
+                    fd += (L0 * P4[ug]) * pcmp
+                f[ia] = fa
+                f[ib] = fb
+                f[ic] = fc
+                f[id_] = fd
+        e0 += m
+    # droppers: straight two-node elements, linear interpolation
     for e in range(drop_dofs.shape[0]):
-        d = drop_dofs[e]
-        half_rho_d = half_rho * drop_diameter[e]
-        l0 = q[d[3]] - q[d[0]]
-        l1 = q[d[4]] - q[d[1]]
-        l2 = q[d[5]] - q[d[2]]
+        ue = _U(e)
+        j0 = _U(drop_dofs[ue, 0])
+        j1 = _U(drop_dofs[ue, 1])
+        j2 = _U(drop_dofs[ue, 2])
+        j3 = _U(drop_dofs[ue, 3])
+        j4 = _U(drop_dofs[ue, 4])
+        j5 = _U(drop_dofs[ue, 5])
+        l0 = q[j3] - q[j0]
+        l1 = q[j4] - q[j1]
+        l2 = q[j5] - q[j2]
         length = math.sqrt(l0 * l0 + l1 * l1 + l2 * l2)
         if length == 0.0:
             continue
+        ta = l0 / length
+        tb = l1 / length
+        tc = l2 / length
+        cdk = half_rho * drop_diameter[ue] * drop_cd[ue]
+        f0 = f[j0]
+        f1 = f[j1]
+        f2 = f[j2]
+        f3 = f[j3]
+        f4 = f[j4]
+        f5 = f[j5]
         for g in range(n_g):
-            xi = gp_xi[g]
-            na = 1.0 - xi
-            nb = xi
-            v0 = na * qdot[d[0]] + nb * qdot[d[3]]
-            v1 = na * qdot[d[1]] + nb * qdot[d[4]]
-            v2 = na * qdot[d[2]] + nb * qdot[d[5]]
-            i0 = drop_i0[e, g]
-            i1 = drop_i1[e, g]
-            wx = drop_wx[e, g]
-            gu = (1.0 - wx) * gust[i0, 0] + wx * gust[i1, 0]
-            gv = (1.0 - wx) * gust[i0, 1] + wx * gust[i1, 1]
-            gw = (1.0 - wx) * gust[i0, 2] + wx * gust[i1, 2]
-            nx, ny, nz, ur2 = _normal_wind(
-                gv - v0, mean_speed + gu - v1, gw - v2, l0 / length, l1 / length, l2 / length
-            )
-            k = half_rho_d * drop_cd[e] * math.sqrt(ur2)
-            p[0] = k * nx
-            p[1] = k * ny
-            p[2] = k * nz
-            wgt = gp_w[g] * length
-            for c in range(3):
-                pc = wgt * p[c]
-                f[d[c]] += na * pc
-                f[d[3 + c]] += nb * pc
+            ug = _U(g)
+            na = 1.0 - gp_xi[ug]
+            nb_ = gp_xi[ug]
+            v0 = na * qdot[j0] + nb_ * qdot[j3]
+            v1 = na * qdot[j1] + nb_ * qdot[j4]
+            v2 = na * qdot[j2] + nb_ * qdot[j5]
+            i0 = _U(drop_i0[ue, ug])
+            i1 = _U(drop_i1[ue, ug])
+            wx = drop_wx[ue, ug]
+            vx = (1.0 - wx) * gust[i0, 1] + wx * gust[i1, 1] - v0
+            vy = mean_speed + ((1.0 - wx) * gust[i0, 0] + wx * gust[i1, 0]) - v1
+            vz = (1.0 - wx) * gust[i0, 2] + wx * gust[i1, 2] - v2
+            va = vx * ta + vy * tb + vz * tc
+            nx = vx - va * ta
+            ny = vy - va * tb
+            nz = vz - va * tc
+            k = cdk * math.sqrt(nx * nx + ny * ny + nz * nz)
+            wgt = gp_w[ug] * length
+            pc = wgt * (k * nx)
+            f0 += na * pc
+            f3 += nb_ * pc
+            pc = wgt * (k * ny)
+            f1 += na * pc
+            f4 += nb_ * pc
+            pc = wgt * (k * nz)
+            f2 += na * pc
+            f5 += nb_ * pc
+        f[j0] = f0
+        f[j1] = f1
+        f[j2] = f2
+        f[j3] = f3
+        f[j4] = f4
+        f[j5] = f5
 
 
 @njit(cache=True, error_model="numpy")
