@@ -69,15 +69,18 @@ def main() -> None:
     print(head)
     print("|" + "---|" * (head.count("|") - 1))
     if args.study == "convergence":
+        from pantowind.dynamics import SimulationSettings
+
+        dt = SimulationSettings().time_step
         base = _run(320.0, 169.33)
-        print(_row("default (dt 1 ms, element 1 m)", base), flush=True)
-        half_dt = _run(320.0, 169.33, time_step=0.0005)
+        print(_row(f"default (dt {dt * 1e3:g} ms, element 1 m)", base), flush=True)
+        half_dt = _run(320.0, 169.33, time_step=dt / 2)
         print(_row("dt / 2", half_dt), flush=True)
         half_h = _run(320.0, 169.33, element_length=0.5)
         print(_row("element length / 2", half_h), flush=True)
-        double_dt = _run(320.0, 169.33, time_step=0.002)
-        print(_row("dt x 2", double_dt), flush=True)
-        for label, st in (("dt / 2", half_dt), ("element / 2", half_h), ("dt x 2", double_dt)):
+        quarter_dt = _run(320.0, 169.33, time_step=dt / 4)
+        print(_row("dt / 4 (reference)", quarter_dt), flush=True)
+        for label, st in (("dt / 2", half_dt), ("element / 2", half_h), ("dt / 4", quarter_dt)):
             d_std = (st["std_N"] - base["std_N"]) / base["std_N"]
             d_max = (st["stat_max_N"] - base["stat_max_N"]) / base["stat_max_N"]
             print(f"{label}: change of std {100 * d_std:+.2f} %, of stat max {100 * d_max:+.2f} %")

@@ -69,7 +69,7 @@ class SimulationSettings:
         False leaves the constant matrix alone (block-Jacobi coupling, more iterations).
     """
 
-    time_step: float = 1.0e-3
+    time_step: float = 2.0e-3
     integrator: str = "newmark"
     hht_alpha: float = -0.05
     residual_tolerance: float = 5.0e-2
@@ -211,9 +211,10 @@ class SkylineCholesky:
 
 
 def _choose_solver(a: sp.csr_matrix, requested: str) -> str:
-    """"band" or "skyline": "auto" takes the skyline when the envelope is under half the band
-    (measured: chengdu-chongqing 28 % -> skyline 2.4 ms vs band 5.2 ms per solve; benchmark-simple
-    80 % -> band 0.24 ms vs skyline 0.31 ms)."""
+    """"band" or "skyline": "auto" takes the skyline unless the envelope nearly fills the band
+    (measured with the session-2 skyline kernel: chengdu-chongqing, envelope 28 % of the band,
+    skyline 0.94 ms vs band 5.2 ms per solve; benchmark-simple, 81 %, skyline 0.13 ms vs band
+    0.23 ms; benchmarks/bench_kernels.py)."""
     if requested in ("band", "skyline"):
         return requested
     low = sp.tril(a).tocsr()
@@ -223,7 +224,7 @@ def _choose_solver(a: sp.csr_matrix, requested: str) -> str:
     envelope = float(np.sum(np.arange(n) - first + 1))
     coo = low.tocoo()
     kd = int(np.max(coo.row - coo.col)) if coo.nnz else 0
-    return "skyline" if envelope < 0.5 * n * (kd + 1) else "band"
+    return "skyline" if envelope < 0.95 * n * (kd + 1) else "band"
 
 
 def _factorise(a: sp.spmatrix, method: str):
