@@ -44,6 +44,7 @@ SMALL_AHEAD = 15.0
 # gusts: the stitch wires at the supports). Those places join the window as cells of this length,
 # widened by the margin on both sides, while the window stays where it is.
 HOT_CELL = 10.0
+_U = np.uint64  # unsigned indices: numba skips the negative-index test of every access
 HOT_MARGIN = 5.0
 MAX_HOT_CELLS = 12
 MAX_HOT_DOFS = 400
@@ -76,13 +77,13 @@ def supports_local_phase(model: Any, loads: Any) -> bool:
     return True
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _zero_at(vec, idx):
     for k in range(idx.shape[0]):
-        vec[idx[k]] = 0.0
+        vec[_U(idx[k])] = 0.0
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _max_abs_masked(r, mask):
     """max |r[i]| over the i with mask[i] False (inf if a value is not finite)."""
     m = 0.0
@@ -96,17 +97,18 @@ def _max_abs_masked(r, mask):
     return m
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _apply_correction(c, w_free, w_glob, delta, q, v, v_hat, a1, set_v):
     for k in range(c.shape[0]):
-        j = w_free[k]
+        j = _U(w_free[k])
+        g = _U(w_glob[k])
         delta[j] += c[k]
-        q[w_glob[k]] += c[k]
+        q[g] += c[k]
         if set_v:
-            v[w_glob[k]] = a1 * delta[j] + v_hat[j]
+            v[g] = a1 * delta[j] + v_hat[j]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def _update(d_ptr, d_idx, d_data, c, r_free, r_free_idx, r_glob, r_in_w, opa, e_dofs,
             fi_new, fi_old, fe_new, fe_old, f_int, f_ext):
     """Residual rows R after a local correction ``c``; full f_int/f_ext updated on E's DOFs.
@@ -115,12 +117,12 @@ def _update(d_ptr, d_idx, d_data, c, r_free, r_free_idx, r_glob, r_in_w, opa, e_
     for k in range(r_free_idx.shape[0]):
         acc = 0.0
         for p in range(d_ptr[k], d_ptr[k + 1]):
-            acc += d_data[p] * c[d_idx[p]]
-        g = r_glob[k]
+            acc += d_data[_U(p)] * c[_U(d_idx[_U(p)])]
+        g = _U(r_glob[k])
         df = (fi_new[g] - fi_old[g]) - (fe_new[g] - fe_old[g])
-        r_free[r_free_idx[k]] += acc + opa * df
+        r_free[_U(r_free_idx[k])] += acc + opa * df
     for k in range(e_dofs.shape[0]):
-        g = e_dofs[k]
+        g = _U(e_dofs[k])
         f_int[g] += fi_new[g] - fi_old[g]
         f_ext[g] += fe_new[g] - fe_old[g]
         fi_old[g] = fi_new[g]
@@ -128,7 +130,7 @@ def _update(d_ptr, d_idx, d_data, c, r_free, r_free_idx, r_glob, r_in_w, opa, e_
     m_all = 0.0
     m_out = 0.0
     for k in range(r_free_idx.shape[0]):
-        a = abs(r_free[r_free_idx[k]])
+        a = abs(r_free[_U(r_free_idx[k])])
         if not np.isfinite(a):
             return np.inf, np.inf
         if a > m_all:

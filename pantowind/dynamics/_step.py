@@ -6,10 +6,13 @@ reads the 40k-long state vectors once instead of a dozen times.
 
 from __future__ import annotations
 
+import numpy as np
 from numba import njit
 
+_U = np.uint64  # unsigned indices: numba skips the negative-index test of every access
 
-@njit(cache=True)
+
+@njit(cache=True, error_model="numpy")
 def newmark_predict(free, v, a, a_prev, q, a_hat, v_hat, delta, h, beta, c_hat_v, c_hat_a,
                     c_ahat_v, c_ahat_a, extrapolate, first):
     """Start of a step: ``a_hat``, ``v_hat`` (the parts of a, v that do not depend on the step's
@@ -18,7 +21,7 @@ def newmark_predict(free, v, a, a_prev, q, a_hat, v_hat, delta, h, beta, c_hat_v
     the free DOFs, and ``a_prev`` <- a_n (kept for the next extrapolation)."""
     h2 = h * h
     for j in range(free.shape[0]):
-        g = free[j]
+        g = _U(free[j])
         vn = v[g]
         an = a[g]
         a_hat[j] = c_ahat_v * vn + c_ahat_a * an
@@ -33,17 +36,17 @@ def newmark_predict(free, v, a, a_prev, q, a_hat, v_hat, delta, h, beta, c_hat_v
         q[g] += d
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def newmark_velocity(free, delta, v_hat, a1, v):
     """v = a1 delta + v_hat on the free DOFs."""
     for j in range(free.shape[0]):
-        v[free[j]] = a1 * delta[j] + v_hat[j]
+        v[_U(free[j])] = a1 * delta[j] + v_hat[j]
 
 
-@njit(cache=True)
+@njit(cache=True, error_model="numpy")
 def newmark_update(free, delta, a_hat, v_hat, a0, a1, a, v):
     """End of a step: a = a0 delta + a_hat, v = a1 delta + v_hat on the free DOFs."""
     for j in range(free.shape[0]):
-        g = free[j]
+        g = _U(free[j])
         a[g] = a0 * delta[j] + a_hat[j]
         v[g] = a1 * delta[j] + v_hat[j]
