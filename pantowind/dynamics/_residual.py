@@ -1,7 +1,7 @@
 """Free-DOF residual kernels of the time step with M and K0 in symmetric 3x3 block storage.
 
 Same results (up to floating-point rounding) as ``_kernels.residual_split`` and
-``_kernels.residual_increment``, about 4x and 2x less CPU time on chengdu-chongqing
+``_kernels.residual_increment``, 4.6x and 2.6x less CPU time on chengdu-chongqing
 (benchmarks/bench_residual.py, docs/performance.md "Residual kernels (session 2)").
 
 Storage (``ResidualOperator``). The full DOF numbering is cut into groups of 3 consecutive DOFs
@@ -17,10 +17,13 @@ diagonal block first in every row, present for every group):
   value for x, y and z: ANCF cables, bars and lumped masses), so one double per block
   (``m_blocks``).
 
-A kernel streams 9 + 1 doubles and one index per block (~3.9 MB on chengdu-chongqing instead of
-11.4 MB for the two CSR matrices) and does the lower triangle as the transpose of the upper one
+A kernel streams 9 + 1 doubles and one index per block (4.1 MB on chengdu-chongqing instead of
+11.7 MB for the two CSR matrices) and does the lower triangle as the transpose of the upper one
 in the same pass: the products accumulate in a padded (n_groups, 3) scratch, then one pass adds
-the vector terms, writes the free-DOF result and its max-norm.
+the vector terms, writes the free-DOF result and its max-norm. The kernels let LLVM contract
+``a * b + c`` into fused multiply-adds (``fastmath={"contract"}``, no other fast-math flag, so
+``inf``/``nan`` behave as usual): -10 % time; the results then depend (in the last bits) on the
+CPU having FMA, which every x86-64 CPU since 2013 and every ARM64 CPU has.
 
 Swapping them into ``simulate.py`` (``m_csr``, ``k_csr`` the free-DOF CSR matrices built there,
 ``free`` the free DOF indices)::
