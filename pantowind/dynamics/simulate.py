@@ -837,7 +837,8 @@ def _simulate(
     if (local_newton and n_p and free.size and not exact and not settings.tangent_update_interval
             and supports_local_phase(model, loads)):
         local = LocalPhase(model, free, free_index, s_mat, (c_m * mass + (c_k - opa) * k0).tocsr(),
-                           loads, q_static)
+                           loads, q_static,
+                           hot_spots=loads is not None and bool(getattr(loads, "active", True)))
 
     def contact_into(f: np.ndarray) -> None:
         np.add(head_ref, u[:, 0], out=head_abs)
