@@ -5,7 +5,22 @@ catenary, ~6,500 beam elements + 440 droppers, 39,705 DOF), a real turbulent fie
 (``LineGrid.for_catenary`` + ``generate_field``, U = 30 m/s, I = 0.25, 5 s window) and the
 :class:`WindLoads` of the run, and times ``WindLoads.add_force`` per call with the old kernels
 (copied below as of commit 1d3427b, the baseline) and with the current ones
-(``pantowind.aerodynamics._kernels``), in the same process, on the same state.
+(``pantowind.aerodynamics._kernels``: ``add_wire_loads``, bitwise equal to the old one, and
+``add_wire_loads_fast``, same arguments, attack angle from a vectorised atan2), in the same
+process, on the same state:
+
+* ``add_force``: all wires at a fixed time (gusts already interpolated in time: the 2nd and later
+  Newton iterates of a step);
+* ``per step``: three ``add_force`` calls per time value, time advancing by 1 ms (the first call
+  also interpolates the gust field in time, ``gusts_at_time``);
+* ``local``: ``WindLoads.restrict`` to the elements within 30 m of x = 1200 m (what the local
+  Newton phase of the dynamics passes; the ~8 us of Python + numba dispatch included).
+
+State: the mean-wind static state (U = 30 m/s) plus random perturbations (2 cm on half the DOFs)
+and random velocities (0.1 m/s). CPU time of this process (``time.process_time``, best of
+``--repeat``; a nice-19 background campaign may share the machine), compilation excluded.
+
+Run: ``.venv/bin/python benchmarks/bench_windkernel.py [--calls 200] [--repeat 7]``
 """
 
 from __future__ import annotations
@@ -314,6 +329,7 @@ def main(argv=None):
     model, loads, q, qdot = _build(args)
     new = {"add_wire_loads": _kernels.add_wire_loads, "gusts_at_time": _kernels.gusts_at_time}
     old = {"add_wire_loads": old_add_wire_loads, "gusts_at_time": old_gusts_at_time}
+    fast = {"add_wire_loads": _kernels.add_wire_loads_fast, "gusts_at_time": _kernels.gusts_at_time}
     # a pantograph's neighbourhood (what the local Newton phase passes): +- 30 m around 1200 m
     x_mid = loads._beam_gauss_x(model.q_initial)[:, 1]
     near = np.flatnonzero(np.abs(x_mid - 1200.0) < 30.0)
@@ -337,7 +353,8 @@ def main(argv=None):
 
     rows = {}
     forces = {}
-    for name, which in (("old", old), ("new", new), ("old ", old), ("new ", new)):
+    variants = (("old", old), ("new", new), ("fast", fast))
+    for name, which in variants + variants:
         _swap(_kernels, which)
         loads._gust_time = local._gust_time = None
         key = name.strip()
@@ -348,19 +365,21 @@ def main(argv=None):
         forces[key] = loads.force(0.5, q, qdot), local.force(0.5, q, qdot)
     _swap(_kernels, new)
     print(f"\nCPU ms per call (time.process_time, best of {args.repeat} x {args.calls} calls, "
-          "old and new alternated twice)")
+          "variants alternated twice)")
     print(f"{'':6s} {'add_force (all wires)':>22s} {'per step (3 calls + t)':>24s} "
           f"{'local, ' + str(near.size) + ' beams':>18s}")
-    for key in ("old", "new"):
+    o = rows["old"]
+    for key in ("old", "new", "fast"):
         r = rows[key]
-        print(f"{key:6s} {1e3 * r[0]:22.3f} {1e3 * r[1]:24.3f} {1e3 * r[2]:18.4f}")
-    o, n = rows["old"], rows["new"]
-    print(f"{'ratio':6s} {o[0] / n[0]:21.2f}x {o[1] / n[1]:23.2f}x {o[2] / n[2]:17.2f}x")
-    for i, what in enumerate(("all wires", "local subset")):
-        a, b = forces["old"][i], forces["new"][i]
-        rel = np.max(np.abs(a - b)) / np.max(np.abs(a))
-        print(f"{what}: max |new - old| / max |old| = {rel:.3g}, bitwise equal: "
-              f"{np.array_equal(a, b)}")
+        print(f"{key:6s} {1e3 * r[0]:22.3f} {1e3 * r[1]:24.3f} {1e3 * r[2]:18.4f}   (old/this: "
+              f"{o[0] / r[0]:.2f}x, {o[1] / r[1]:.2f}x, {o[2] / r[2]:.2f}x)")
+    print("new = add_wire_loads (math.atan2), fast = add_wire_loads_fast (vectorised atan2)")
+    for key in ("new", "fast"):
+        for i, what in enumerate(("all wires", "local subset")):
+            a, b = forces["old"][i], forces[key][i]
+            rel = np.max(np.abs(a - b)) / np.max(np.abs(a))
+            print(f"{key} vs old, {what}: max |diff| / max |old| = {rel:.3g}, bitwise equal: "
+                  f"{np.array_equal(a, b)}")
 
 
 if __name__ == "__main__":

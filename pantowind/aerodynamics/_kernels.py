@@ -34,6 +34,51 @@ def gusts_at_time(velocity, k, a, out):
             out[p, c] = (1.0 - a) * velocity[c, p, k] + a * velocity[c, p, k1]
 
 
+# atan(z) = z + z w P(w), w = z^2, |z| <= tan(pi/8): P is our degree-10 Chebyshev fit (numpy
+# Chebyshev.fit at 400 Chebyshev nodes of [0, tan^2(pi/8)] to the Taylor series summed to 60
+# terms, converted to powers of w); |error of w P| < 7e-17 on the interval.
+_TAN_PI_8 = 0.41421356237309503
+
+
+@njit(cache=True, inline="always", error_model="numpy")
+def _atan2_right(y, x):
+    """atan2(y, x) [rad] for x >= 0 (the right half plane), branch-free so that it vectorises.
+
+    Reduction: r = min(|y|, x) / max(|y|, x) in [0, 1]; atan(r) = pi/4 + atan((r - 1) / (r + 1))
+    for r > tan(pi/8); atan(|y| / x) = pi/2 - atan(x / |y|) for |y| > x. Within 2 ulp of libm's
+    atan2 (tests/aerodynamics/test_wire_load_kernel_equivalence.py); (0, 0) gives 0.
+    """
+    ay = abs(y)
+    big = ay > x
+    hi = ay if big else x
+    lo = x if big else ay
+    red = lo > _TAN_PI_8 * hi
+    z = (lo - hi if red else lo) / (lo + hi if red else hi)
+    w = z * z
+    w2 = w * w
+    w4 = w2 * w2
+    w8 = w4 * w4
+    p = (
+        (-0.3333333333333334 + 0.19999999999996024 * w)
+        + w2 * (-0.14285714284843742 + 0.11111111032103652 * w)
+        + w4
+        * (
+            (-0.09090905316696944 + 0.07692201027690912 * w)
+            + w2 * (-0.06664768000910823 + 0.05860402850015298 * w)
+        )
+        + w8 * ((-0.050973116415872606 + 0.03957510802501997 * w) + w2 * -0.019597512984182705)
+    )
+    a = z + z * (w * p)
+    if red:
+        a = (0.7853981633974483 - a) if big else (0.7853981633974483 + a)
+    elif big:
+        a = 1.5707963267948966 - a
+    if hi == 0.0:
+        a = 0.0
+    return -a if y < 0.0 else a
+
+
+
 # Beams per batch of add_wire_loads: its scratch (~25 arrays of 3 x 64 doubles) stays in L1/L2.
 _BATCH = 64
 # Unsigned indices: numba skips its negative-index wraparound test (every index is >= 0 here).
@@ -41,7 +86,7 @@ _U = np.uint64
 
 
 @njit(cache=True, error_model="numpy")
-def add_wire_loads(
+def _wire_loads(
     q,
     qdot,
     f,
@@ -71,8 +116,9 @@ def add_wire_loads(
     tab_x,
     tab_y,
     tab_n,
+    exact_atan2,
 ):
-    """Add the consistent nodal wind loads of all wire elements into ``f`` (n_dof,) [N, N m].
+    """The kernel of :func:`add_wire_loads` and :func:`add_wire_loads_fast` (arguments there).
 
     q, qdot : (n_dof,) positions/slopes and their rates. mean_speed : U [m/s] along +y.
     gust : (n_points, 3) gusts (u, v, w) [m/s] at the current time; an element's Gauss point g
@@ -87,7 +133,8 @@ def add_wire_loads(
     scalar. Every Gauss point gets the same sequence of floating-point operations as in a plain
     point-by-point loop, and ``f`` receives each element's contributions in element and
     Gauss-point order, so the result is bitwise that of the plain loop (kept as the baseline in
-    benchmarks/bench_windkernel.py).
+    benchmarks/bench_windkernel.py). exact_atan2 : ``math.atan2`` (libm, scalar) for beta, else
+    :func:`_atan2_right` (vectorised; within 2 ulp of libm, so not bitwise).
     """
     n_g = gp_xi.shape[0]
     n_poly = poly.shape[1]
@@ -269,9 +316,14 @@ def add_wire_loads(
                     SIDE[uj] = -1.0 if a_y < 0.0 else 1.0
                     AY[uj] = -a_y if a_y < 0.0 else a_y
                     AZ[uj] = a_z
-                for j in range(m):
-                    uj = _U(j)
-                    BETA[uj] = math.atan2(AZ[uj], AY[uj])  # Eq. 14
+                if exact_atan2:
+                    for j in range(m):
+                        uj = _U(j)
+                        BETA[uj] = math.atan2(AZ[uj], AY[uj])  # Eq. 14
+                else:
+                    for j in range(m):
+                        uj = _U(j)
+                        BETA[uj] = _atan2_right(AZ[uj], AY[uj])
                 for which in range(2):  # C_D(beta), C_L(beta): curves 2 s and 2 s + 1
                     c = _U(2 * s + which)
                     out = CD if which == 0 else CL
@@ -420,6 +472,50 @@ def add_wire_loads(
         f[j3] = f3
         f[j4] = f4
         f[j5] = f5
+
+
+@njit(cache=True, error_model="numpy")
+def add_wire_loads(
+    q, qdot, f, mean_speed, gust, half_rho,
+    beam_dofs, beam_L0, beam_diameter, beam_set, beam_cd, beam_i0, beam_i1, beam_wx,
+    drop_dofs, drop_diameter, drop_cd, drop_i0, drop_i1, drop_wx,
+    gp_xi, gp_w, kind, poly, bmin, bmax, tab_x, tab_y, tab_n,
+):  # fmt: skip
+    """Add the consistent nodal wind loads of all wire elements into ``f`` (n_dof,) [N, N m].
+
+    q, qdot : (n_dof,) positions/slopes and their rates. mean_speed : U [m/s] along +y.
+    gust : (n_points, 3) gusts (u, v, w) [m/s] at the current time; an element's Gauss point g
+    takes ``(1 - wx) gust[i0] + wx gust[i1]`` (``beam_i0[e, g]`` etc., precomputed from the
+    reference x of the point along its wind layer). half_rho : 0.5 rho [kg/m^3].
+    beam_* : (n_b, ...) ANCF elements; drop_* : (n_d, ...) droppers (any subsets of the model's).
+    gp_xi, gp_w : Gauss points and weights on [0, 1]. Coefficient curves: see module docstring.
+    The attack angle by ``math.atan2``: bitwise the result of the plain per-point loop.
+    """
+    _wire_loads(
+        q, qdot, f, mean_speed, gust, half_rho,
+        beam_dofs, beam_L0, beam_diameter, beam_set, beam_cd, beam_i0, beam_i1, beam_wx,
+        drop_dofs, drop_diameter, drop_cd, drop_i0, drop_i1, drop_wx,
+        gp_xi, gp_w, kind, poly, bmin, bmax, tab_x, tab_y, tab_n, True,
+    )  # fmt: skip
+
+
+@njit(cache=True, error_model="numpy")
+def add_wire_loads_fast(
+    q, qdot, f, mean_speed, gust, half_rho,
+    beam_dofs, beam_L0, beam_diameter, beam_set, beam_cd, beam_i0, beam_i1, beam_wx,
+    drop_dofs, drop_diameter, drop_cd, drop_i0, drop_i1, drop_wx,
+    gp_xi, gp_w, kind, poly, bmin, bmax, tab_x, tab_y, tab_n,
+):  # fmt: skip
+    """:func:`add_wire_loads` (same arguments and result up to rounding) with the attack angle
+    from :func:`_atan2_right`, which vectorises: within 2 ulp of ``math.atan2``, loads within
+    ~1e-16 relative of :func:`add_wire_loads`, not bitwise; ~20 % faster on chengdu-chongqing.
+    """
+    _wire_loads(
+        q, qdot, f, mean_speed, gust, half_rho,
+        beam_dofs, beam_L0, beam_diameter, beam_set, beam_cd, beam_i0, beam_i1, beam_wx,
+        drop_dofs, drop_diameter, drop_cd, drop_i0, drop_i1, drop_wx,
+        gp_xi, gp_w, kind, poly, bmin, bmax, tab_x, tab_y, tab_n, False,
+    )  # fmt: skip
 
 
 @njit(cache=True, error_model="numpy")

@@ -19,7 +19,7 @@ import zlib
 import numpy as np
 import pytest
 
-from pantowind.aerodynamics import AerodynamicSettings, WindLoads, WireElements
+from pantowind.aerodynamics import AerodynamicSettings, WindLoads, WireElements, _kernels
 
 from ._helpers import field_from_function
 
@@ -166,7 +166,8 @@ def reference_loads(wires, q, qdot, q_ref, t, field, U, settings):
     ur = np.linalg.norm(vn, axis=-1)
     ok &= ur > 0.0
     speed = abs(U)
-    cd_round = np.array([settings.round_wire_cd(D, speed) for D in wires.beam_diameter])
+    cd_of = {D: settings.round_wire_cd(D, speed) for D in np.unique(wires.beam_diameter)}
+    cd_round = np.array([cd_of[D] for D in wires.beam_diameter])
     p = (0.5 * rho * wires.beam_diameter * cd_round)[:, None, None] * ur[..., None] * vn
     contact = (wires.beam_kind == 0)[:, None] & ok
     t_c = tvec[contact]
@@ -207,7 +208,8 @@ def reference_loads(wires, q, qdot, q_ref, t, field, U, settings):
         wind = np.stack([gust[..., 1], U + gust[..., 0], gust[..., 2]], axis=-1) - rdot
         vn = wind - np.sum(wind * tvec[:, None, :], axis=-1, keepdims=True) * tvec[:, None, :]
         ur = np.linalg.norm(vn, axis=-1)
-        cd = np.array([settings.round_wire_cd(D, speed) for D in wires.dropper_diameter[live]])
+        cd_of = {D: settings.round_wire_cd(D, speed) for D in np.unique(wires.dropper_diameter)}
+        cd = np.array([cd_of[D] for D in wires.dropper_diameter[live]])
         p = (0.5 * rho * wires.dropper_diameter[live] * cd * length[live])[:, None, None] * (
             wg[None, :, None] * ur[..., None] * vn)
         np.add.at(f, dd[live, :3], np.einsum("g,egc->ec", 1 - xi, p))
@@ -245,10 +247,18 @@ values = [-0.4, 0.0, 0.35]
     return {"polynomial": "contact-wire-assumed", "table": table, "mixed": mixed}
 
 
+@pytest.fixture(params=["exact_atan2", "fast_atan2"])
+def kernel(request, monkeypatch):
+    """WindLoads with add_wire_loads (default) or with add_wire_loads_fast (same arguments)."""
+    if request.param == "fast_atan2":
+        monkeypatch.setattr(_kernels, "add_wire_loads", _kernels.add_wire_loads_fast)
+    return request.param
+
+
 @pytest.mark.parametrize("curves", ["polynomial", "table", "mixed"])
 @pytest.mark.parametrize("mean_speed", [27.0, -18.0, 0.0])
 @pytest.mark.parametrize("gauss_points", [1, 3, 5])
-def test_kernel_matches_numpy_reference(curve_files, curves, mean_speed, gauss_points):
+def test_kernel_matches_numpy_reference(curve_files, curves, mean_speed, gauss_points, kernel):
     rng = np.random.default_rng(zlib.crc32(f"{curves} {mean_speed} {gauss_points}".encode()))
     wires, q, qdot, q_ref, special = _random_wires(rng)
     settings = AerodynamicSettings(
@@ -270,7 +280,7 @@ def test_kernel_matches_numpy_reference(curve_files, curves, mean_speed, gauss_p
     assert len(special["along_wind"]) >= 3 and len(special["calm"]) > 20
 
 
-def test_vertical_contact_wire_elements_use_the_fallback_frame(curve_files):
+def test_vertical_contact_wire_elements_use_the_fallback_frame(curve_files, kernel):
     # only contact-wire elements, many of them vertical: the frame's fallback branch carries load
     rng = np.random.default_rng(5)
     wires, q, qdot, q_ref, special = _random_wires(rng, n_el=200, n_drop=0)
@@ -293,7 +303,7 @@ def test_vertical_contact_wire_elements_use_the_fallback_frame(curve_files):
     assert np.max(np.abs(ref_v)) > 1e-3
 
 
-def test_zero_relative_wind_gives_no_load():
+def test_zero_relative_wind_gives_no_load(kernel):
     # U = 0 and a wire at rest in the calm part of the line: exactly nothing is added there
     rng = np.random.default_rng(11)
     wires, q, qdot, q_ref, special = _random_wires(rng, n_el=300, n_drop=0)
@@ -316,7 +326,7 @@ def test_zero_relative_wind_gives_no_load():
     assert np.array_equal(f, f0)
 
 
-def test_restricted_loads_match_the_reference_on_the_subset(curve_files):
+def test_restricted_loads_match_the_reference_on_the_subset(curve_files, kernel):
     # WindLoads.restrict passes subsets of the element arrays to the kernel (the local Newton
     # phase): scattered and contiguous subsets give the reference loads of those elements
     rng = np.random.default_rng(3)
@@ -355,3 +365,34 @@ def test_reference_reproduces_the_hand_calculation():
     assert total[1] == pytest.approx(0.5 * 1.225 * U**2 * D * 1.2 * L, rel=1e-13)
     assert math.isclose(total[0], 0.0, abs_tol=1e-12) and math.isclose(total[2], 0.0,
                                                                        abs_tol=1e-12)
+
+
+def test_fast_atan2_within_two_ulp_of_libm():
+    # the vectorisable attack-angle function of add_wire_loads_fast against numpy's arctan2 on the
+    # right half plane: random magnitudes over 20 decades, the reduction boundaries
+    # (|y|/x = tan(pi/8), 1, 1/tan(pi/8)) and axes
+    rng = np.random.default_rng(2)
+    n = 200_000
+    x = np.abs(rng.standard_normal(n)) * 10.0 ** rng.uniform(-10, 10, n)
+    y = rng.standard_normal(n) * 10.0 ** rng.uniform(-10, 10, n)
+    t8 = math.tan(math.pi / 8)
+    edge_r = np.concatenate([r * (1.0 + np.linspace(-1e-12, 1e-12, 41))
+                             for r in (t8, 1.0, 1.0 / t8)])
+    x = np.concatenate([x, np.ones(edge_r.size), np.ones(edge_r.size), [0.0, 0.0, 1.0, 1.0]])
+    y = np.concatenate([y, edge_r, -edge_r, [1.0, -2.0, 0.0, 1e-300]])
+    got = np.array([_kernels._atan2_right(a, b) for a, b in zip(y[:2000], x[:2000], strict=True)])
+    ref = np.arctan2(y, x)
+    # vectorised evaluation of the same function through a numba loop for the bulk
+    from numba import njit
+
+    @njit
+    def many(yy, xx, out):
+        for i in range(yy.shape[0]):
+            out[i] = _kernels._atan2_right(yy[i], xx[i])
+
+    out = np.empty_like(ref)
+    many(y, x, out)
+    assert np.array_equal(out[:2000], got)
+    ulp = np.abs(out - ref) / np.spacing(np.abs(ref))
+    assert np.max(ulp) <= 2.0
+    assert _kernels._atan2_right(0.0, 0.0) == 0.0
