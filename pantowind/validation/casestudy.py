@@ -24,6 +24,7 @@ __all__ = [
     "export_report_figures",
     "markdown",
     "plot_validation_run",
+    "trend_figure",
 ]
 
 #: Paper Sec. 5.2: probability that the statistical maximum exceeds 450 N at U = 30 m/s, by
@@ -176,6 +177,61 @@ def plot_validation_run(result: Any, path: str | Path, measured: dict[str, float
     return path
 
 
+#: (column of the job table, axis label, limit of the assessment or None) for :func:`trend_figure`
+TREND_PANELS = (
+    ("std_N", "standard deviation [N]", None),
+    ("stat_max_N", "statistical max [N]", 450.0),
+    ("stat_min_N", "statistical min [N]", 0.0),
+    ("max_lateral_deviation_m", "max lateral deviation [m]", 0.45),
+    ("max_head_uplift_m", "max head uplift [m]", 0.2),
+)
+
+
+def trend_figure(jobs: pd.DataFrame, path: str | Path, baseline: dict[str, float] | None = None,
+                 dpi: int = 80) -> Path:
+    """The statistics of every finished job against turbulence intensity, one colour per mean
+    wind speed, one thin line per realisation (seed) and the median thick; ``baseline`` (the
+    no-wind run's :func:`pantowind.assessment.run_statistics`) as a dashed line at U = 0, the
+    assessment limits dotted. ``jobs``: ``collect(store).jobs``. Returns the PNG path."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    done = jobs[jobs.status == "done"]
+    if "pantograph" in done:
+        done = done[done.pantograph.astype(str).isin(["0", "0.0"])]
+    speeds = sorted(done.wind_speed_mps.unique())
+    colours = dict(zip(speeds, ("tab:blue", "tab:red", "tab:green", "tab:purple"), strict=False))
+    fig, axes = plt.subplots(1, len(TREND_PANELS), figsize=(3.3 * len(TREND_PANELS), 3.2))
+    for ax, (col, label, limit) in zip(axes, TREND_PANELS, strict=True):
+        for u in speeds:
+            sel = done[done.wind_speed_mps == u]
+            for _r, g in sel.groupby("realisation"):
+                g = g.sort_values("turbulence_intensity")
+                ax.plot(100 * g.turbulence_intensity, g[col], color=colours[u], lw=0.6,
+                        alpha=0.45, marker=".", ms=3)
+            med = sel.groupby("turbulence_intensity")[col].median()
+            n = sel.groupby("turbulence_intensity")[col].size()
+            ax.plot(100 * med.index, med.values, color=colours[u], lw=2.2, marker="o", ms=4,
+                    label=f"U = {u:g} m/s (median of {n.min()}-{n.max()})")
+        if baseline is not None and col in baseline:
+            ax.axhline(baseline[col], color="k", ls="--", lw=1.2, label="no wind (U = 0)")
+        if limit is not None:
+            ax.axhline(limit, color="0.4", ls=":", lw=1.0, label="limit")
+        ax.set_xlabel("turbulence intensity [%]")
+        ax.set_title(label, fontsize=9)
+        ax.grid(alpha=0.3)
+    axes[0].legend(fontsize=7, loc="best")
+    fig.suptitle("chengdu-chongqing, 378 km/h: statistics per realisation against I", fontsize=10)
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def main(argv: list[str] | None = None) -> None:
     ap = argparse.ArgumentParser(description="case-study figures and tables from a store")
     ap.add_argument("store", nargs="?", default=None)
@@ -199,6 +255,13 @@ def main(argv: list[str] | None = None) -> None:
         tables = collect(store)
         print(markdown(comparison_table(tables.summary)))
         if args.figures:
+            baseline = None
+            if args.validation_run:
+                from ..assessment import run_statistics
+
+                baseline = run_statistics(load_run(args.validation_run))[0]
+            print(trend_figure(tables.jobs, Path(args.figures) / "trend-full-model.png",
+                               baseline))
             for p in export_report_figures(store, args.figures, dpi=args.dpi, tables=tables):
                 print(p)
 
