@@ -320,6 +320,9 @@ def main(argv=None):
     parser.add_argument("--seed", type=int, default=1)
     parser.add_argument("--calls", type=int, default=200, help="add_force calls per repeat")
     parser.add_argument("--repeat", type=int, default=7)
+    parser.add_argument("--end-to-end", type=float, default=0.0, metavar="LENGTH",
+                        help="also run dynamics.run over LENGTH m (U, I, seed above) with each "
+                             "kernel and compare the results (0: skip)")
     args = parser.parse_args(argv)
 
     from pantowind.aerodynamics import _kernels
@@ -380,6 +383,60 @@ def main(argv=None):
             rel = np.max(np.abs(a - b)) / np.max(np.abs(a))
             print(f"{key} vs old, {what}: max |diff| / max |old| = {rel:.3g}, bitwise equal: "
                   f"{np.array_equal(a, b)}")
+    if args.end_to_end > 0:
+        _end_to_end(args, _kernels, {"old": old, "new": new, "fast": fast})
+
+
+def _end_to_end(args, kernels, variants):
+    """dynamics.run over ``args.end_to_end`` m from a third of the line, once per kernel."""
+    from pantowind.dynamics.case import load_case, prepare, run
+    from pantowind.wind import WindSettings
+
+    case = load_case(args.case)
+    case = dataclasses.replace(case, wind=case.wind or WindSettings())
+    probe = prepare(case)
+    x0 = float(np.sort(probe.state.model.support_x)[len(probe.state.model.support_x) // 3]) + 25.0
+    sim = dataclasses.replace(case.simulation, start_x=x0, end_x=x0 + args.end_to_end)
+    prepared = prepare(dataclasses.replace(case, simulation=sim), mean_wind_speeds=[args.speed])
+    results = {}
+    print(f"\nend to end: dynamics.run, U = {args.speed:g} m/s, I = {args.intensity:g}, seed "
+          f"{args.seed}, x = {x0:.1f} .. {x0 + args.end_to_end:.1f} m, dt "
+          f"{sim.time_step:g} s (CPU s of the run, RunResult.solver)")
+    calls = {}
+    for name in ("old", "new", "fast", "old", "new", "fast"):
+        _swap(kernels, variants[name])
+        inner = kernels.add_wire_loads
+        count = [0, 0.0]
+
+        def counted(*a, _inner=inner, _count=count):
+            t0 = time.process_time()
+            _inner(*a)
+            _count[0] += 1
+            _count[1] += time.process_time() - t0
+
+        kernels.add_wire_loads = counted
+        r = run(prepared, args.speed, args.intensity, seed=args.seed)
+        kernels.add_wire_loads = inner
+        s = r.solver
+        prev = results.get(name)
+        if prev is None or s["cpu_time_s"] < prev.solver["cpu_time_s"]:
+            results[name] = r
+            calls[name] = count
+    _swap(kernels, variants["new"])
+    for name, r in results.items():
+        s = r.solver
+        n, t = calls[name]
+        print(f"{name:5s} {s['n_steps']} steps, {s['newton_iterations_mean']:.2f} Newton it./step, "
+              f"CPU {1e3 * s['cpu_time_s'] / s['n_steps']:.2f} ms/step; wire-load kernel "
+              f"{n / s['n_steps']:.2f} calls/step, {1e3 * t / max(n, 1):.3f} ms/call, "
+              f"{1e3 * t / s['n_steps']:.2f} ms/step")
+    ref = results["old"]
+    for name in ("new", "fast"):
+        r = results[name]
+        same = all(np.array_equal(getattr(ref, k), getattr(r, k))
+                   for k in ("contact_force",) if hasattr(ref, k))
+        diff = np.max(np.abs(np.asarray(r.contact_force) - np.asarray(ref.contact_force)))
+        print(f"{name} vs old: contact force bitwise equal {same}, max |diff| {diff:.3g} N")
 
 
 if __name__ == "__main__":
