@@ -308,7 +308,9 @@ def _best(fn, calls, repeat):
 
 
 def _swap(kernels, which):
+    """Make WindLoads call ``which`` (under either kernel name _loads.py may use)."""
     kernels.add_wire_loads = which["add_wire_loads"]
+    kernels.add_wire_loads_fast = which["add_wire_loads"]
     kernels.gusts_at_time = which["gusts_at_time"]
 
 
@@ -331,6 +333,9 @@ def main(argv=None):
           f"numpy {np.__version__}, numba {importlib.import_module('numba').__version__}")
     model, loads, q, qdot = _build(args)
     new = {"add_wire_loads": _kernels.add_wire_loads, "gusts_at_time": _kernels.gusts_at_time}
+    original = {"add_wire_loads": _kernels.add_wire_loads,
+                "add_wire_loads_fast": _kernels.add_wire_loads_fast,
+                "gusts_at_time": _kernels.gusts_at_time}
     old = {"add_wire_loads": old_add_wire_loads, "gusts_at_time": old_gusts_at_time}
     fast = {"add_wire_loads": _kernels.add_wire_loads_fast, "gusts_at_time": _kernels.gusts_at_time}
     # a pantograph's neighbourhood (what the local Newton phase passes): +- 30 m around 1200 m
@@ -366,7 +371,7 @@ def main(argv=None):
         r[1] = min(r[1], _best(steps, max(args.calls // 3, 1), args.repeat))
         r[2] = min(r[2], _best(kernel(local), 20 * args.calls, args.repeat))
         forces[key] = loads.force(0.5, q, qdot), local.force(0.5, q, qdot)
-    _swap(_kernels, new)
+    _restore(_kernels, original)
     print(f"\nCPU ms per call (time.process_time, best of {args.repeat} x {args.calls} calls, "
           "variants alternated twice)")
     print(f"{'':6s} {'add_force (all wires)':>22s} {'per step (3 calls + t)':>24s} "
@@ -385,6 +390,12 @@ def main(argv=None):
                   f"{np.array_equal(a, b)}")
     if args.end_to_end > 0:
         _end_to_end(args, _kernels, {"old": old, "new": new, "fast": fast})
+        _restore(_kernels, original)
+
+
+def _restore(kernels, original):
+    for name, fn in original.items():
+        setattr(kernels, name, fn)
 
 
 def _end_to_end(args, kernels, variants):
@@ -405,31 +416,33 @@ def _end_to_end(args, kernels, variants):
     calls = {}
     for name in ("old", "new", "fast", "old", "new", "fast"):
         _swap(kernels, variants[name])
-        inner = kernels.add_wire_loads
-        count = [0, 0.0]
+        inner = variants[name]["add_wire_loads"]
+        count = [0, 0.0, 0, 0.0]  # full calls, their CPU s, subset calls, their CPU s
+        n_beams = prepared.model.beam_dofs.shape[0]
 
-        def counted(*a, _inner=inner, _count=count):
+        def counted(*a, _inner=inner, _count=count, _n=n_beams):
             t0 = time.process_time()
             _inner(*a)
-            _count[0] += 1
-            _count[1] += time.process_time() - t0
+            k = 0 if a[6].shape[0] == _n else 2
+            _count[k] += 1
+            _count[k + 1] += time.process_time() - t0
 
-        kernels.add_wire_loads = counted
+        kernels.add_wire_loads = kernels.add_wire_loads_fast = counted
         r = run(prepared, args.speed, args.intensity, seed=args.seed)
-        kernels.add_wire_loads = inner
         s = r.solver
         prev = results.get(name)
         if prev is None or s["cpu_time_s"] < prev.solver["cpu_time_s"]:
             results[name] = r
             calls[name] = count
-    _swap(kernels, variants["new"])
     for name, r in results.items():
         s = r.solver
-        n, t = calls[name]
-        print(f"{name:5s} {s['n_steps']} steps, {s['newton_iterations_mean']:.2f} Newton it./step, "
-              f"CPU {1e3 * s['cpu_time_s'] / s['n_steps']:.2f} ms/step; wire-load kernel "
-              f"{n / s['n_steps']:.2f} calls/step, {1e3 * t / max(n, 1):.3f} ms/call, "
-              f"{1e3 * t / s['n_steps']:.2f} ms/step")
+        n, t, n_sub, t_sub = calls[name]
+        steps = s["n_steps"]
+        print(f"{name:5s} {steps} steps, {s['newton_iterations_mean']:.2f} Newton it./step, "
+              f"CPU {1e3 * s['cpu_time_s'] / steps:.2f} ms/step; wire-load kernel: "
+              f"{n / steps:.2f} full calls/step x {1e3 * t / max(n, 1):.3f} ms + "
+              f"{n_sub / steps:.2f} subset calls/step x {1e3 * t_sub / max(n_sub, 1):.3f} ms = "
+              f"{1e3 * (t + t_sub) / steps:.2f} ms/step")
     ref = results["old"]
     for name in ("new", "fast"):
         r = results[name]
