@@ -105,6 +105,18 @@ def markdown(table: pd.DataFrame) -> str:
     return "\n".join(lines)
 
 
+def _save(fig: Any, path: str | Path, dpi: int) -> Path:
+    """Lay out, write (creating the folder) and close a matplotlib figure; returns the path."""
+    import matplotlib.pyplot as plt
+
+    fig.tight_layout()
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    fig.savefig(path, dpi=dpi)
+    plt.close(fig)
+    return path
+
+
 def _slug(title: str) -> str:
     return re.sub(r"[^a-z0-9]+", "-", title.lower()).strip("-")[:60] or "page"
 
@@ -169,12 +181,7 @@ def plot_validation_run(result: Any, path: str | Path, measured: dict[str, float
         ax2.legend(loc="upper right", fontsize=7)
     ax2.set_xlabel("pantograph position x [m]")
     ax2.set_ylabel("uplift at steady arms [mm]")
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    return _save(fig, path, dpi)
 
 
 #: (column of the job table, axis label, limit of the assessment or None) for :func:`trend_figure`
@@ -224,12 +231,7 @@ def trend_figure(jobs: pd.DataFrame, path: str | Path, baseline: dict[str, float
         ax.grid(alpha=0.3)
     axes[0].legend(fontsize=7, loc="best")
     fig.suptitle("chengdu-chongqing, 378 km/h: statistics per realisation against I", fontsize=10)
-    fig.tight_layout()
-    path = Path(path)
-    path.parent.mkdir(parents=True, exist_ok=True)
-    fig.savefig(path, dpi=dpi)
-    plt.close(fig)
-    return path
+    return _save(fig, path, dpi)
 
 
 def main(argv: list[str] | None = None) -> None:
