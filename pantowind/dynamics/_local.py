@@ -286,10 +286,6 @@ class LocalPhase:
         self.hot_setups += 1
         return True
 
-    def outside_max(self, w: LocalWindow, r_free: np.ndarray) -> float:
-        """max |r| over the free DOFs outside the window."""
-        return float(_max_abs_masked(r_free, w.in_w_free))
-
     def _forces(self, w: LocalWindow, t: float, q: np.ndarray, v: np.ndarray, contact) -> None:
         """fi_new, fe_new on E's DOFs: internal forces of E; wind on E plus contact."""
         _zero_at(self.fi_new, w.e_dofs)
