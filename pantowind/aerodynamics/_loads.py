@@ -251,14 +251,14 @@ class WindLoads:
         self.curves = _pack_curves([self.section])
         self.beam_set = np.where(wires.beam_kind == KIND_CONTACT, 0, -1).astype(np.int64)
         speed = abs(self.mean_speed)
-        self.beam_cd = np.array([s.round_wire_cd(D, speed) for D in wires.beam_diameter])
+        self.beam_cd = _round_wire_cd(s, wires.beam_diameter, speed)
         if s.droppers:
             self.drop_dofs = wires.dropper_dofs
             self.drop_diameter = wires.dropper_diameter
         else:
             self.drop_dofs = np.zeros((0, 6), dtype=np.int64)
             self.drop_diameter = np.zeros(0)
-        self.drop_cd = np.array([s.round_wire_cd(D, speed) for D in self.drop_diameter])
+        self.drop_cd = _round_wire_cd(s, self.drop_diameter, speed)
         n_b, n_d = wires.beam_dofs.shape[0], self.drop_dofs.shape[0]
 
         field_speed = getattr(field, "mean_speed", None)
@@ -377,8 +377,9 @@ class WindLoads:
         beams = np.asarray(beams, dtype=np.int64)
         droppers = np.asarray(droppers, dtype=np.int64)
         sub = copy.copy(self)
-        sub._gust = np.zeros_like(self._gust)  # own time-interpolated gust buffer
-        sub._gust_time = None
+        # the gusts interpolated in time are shared with (and cached by) the full loads: a
+        # subset has no reason to interpolate the whole field again (53 us per call)
+        sub._gusts = self._gusts
         w = self.wires
         sub.wires = WireElements(
             beam_dofs=w.beam_dofs[beams],
@@ -420,6 +421,16 @@ class WindLoads:
             gust, i0.astype(np.int64), i1.astype(np.int64), np.asarray(wx, dtype=float), u
         )
         return w + u
+
+
+def _round_wire_cd(settings: AerodynamicSettings, diameters: np.ndarray, speed: float
+                   ) -> np.ndarray:
+    """Round-wire C_D (n,) for wire ``diameters`` (n,) m at wind ``speed`` m/s, evaluated once per
+    distinct diameter (each evaluation reads the drag law's file)."""
+    d = np.asarray(diameters, dtype=float)
+    values, inverse = np.unique(d, return_inverse=True)
+    cd = np.array([settings.round_wire_cd(float(D), speed) for D in values], dtype=float)
+    return cd[inverse.reshape(-1)] if d.size else np.zeros(0)
 
 
 def _model_reference_q(model: Any) -> np.ndarray:

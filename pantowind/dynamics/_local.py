@@ -40,14 +40,18 @@ WINDOW_TRAVEL = 20.0
 # iterations use this smaller window when the residual outside it is within the tolerance.
 SMALL_BEHIND = 30.0
 SMALL_AHEAD = 15.0
-# Residual left outside that window after a global correction sits in a few fixed places (under
-# gusts: the stitch wires at the supports). Those places join the window as cells of this length,
-# widened by the margin on both sides, while the window stays where it is.
+# Residual left outside that window after a global correction sits in a few places spread along
+# the line (under gusts: the short, axially stiff stitch-wire and messenger elements at the
+# supports, whose turned axis the constant matrix does not know). Each such place gets a window
+# of its own: a fixed cell of this length, widened by the margin on both sides, built once per
+# run and kept (its own factor and element subsets). A step corrects them one after the other,
+# worst first, then goes on with the pantograph window.
 HOT_CELL = 10.0
 _U = np.uint64  # unsigned indices: numba skips the negative-index test of every access
 HOT_MARGIN = 5.0
-MAX_HOT_CELLS = 12
+MAX_HOT_CELLS = 48  # more distinct cells than this in one step: a global iteration is cheaper
 MAX_HOT_DOFS = 400
+MAX_CELL_ITERATIONS = 8  # per time step; then the step goes on with global iterations
 
 
 def dof_positions(model: Any, q: np.ndarray) -> np.ndarray:
@@ -98,6 +102,74 @@ def _max_abs_masked(r, mask):
 
 
 @njit(cache=True, error_model="numpy")
+def _outside_above(r, mask, tol):
+    """(number of i with mask[i] False and |r[i]| > tol, the index of the largest such |r[i]|);
+    a non-finite value counts as above the tolerance."""
+    n = 0
+    worst = -1
+    m = 0.0
+    for i in range(r.shape[0]):
+        if not mask[i]:
+            a = abs(r[i])
+            if not (a <= tol):
+                n += 1
+                if not np.isfinite(a):
+                    return n, i
+                if a > m:
+                    m = a
+                    worst = i
+    return n, worst
+
+
+@njit(cache=True, error_model="numpy")
+def _bad_cells(r, mask, tol, x, cell_length, cells):
+    """The residual above ``tol`` outside ``mask``: returns (number of such DOFs, number of
+    distinct cells floor(x / cell_length) they lie in, written to ``cells[:n]`` worst first);
+    the cell count is -1 if a value is not finite or a DOF has no position, and stops at
+    ``cells.shape[0]`` (more than that: the caller iterates globally)."""
+    n_bad = 0
+    n_cells = 0
+    worst = 0.0
+    for i in range(r.shape[0]):
+        if mask[i]:
+            continue
+        a = abs(r[i])
+        if a <= tol:
+            continue
+        n_bad += 1
+        if not (np.isfinite(a) and np.isfinite(x[i])):
+            return n_bad, -1
+        c = np.int64(np.floor(x[i] / cell_length))
+        found = False
+        for k in range(n_cells):
+            if cells[k] == c:
+                found = True
+                break
+        if not found:
+            if n_cells == cells.shape[0]:
+                return n_bad, n_cells + 1
+            cells[n_cells] = c
+            n_cells += 1
+            if a > worst:  # keep the worst cell first
+                worst = a
+                cells[n_cells - 1] = cells[0]
+                cells[0] = c
+    return n_bad, n_cells
+
+
+@njit(cache=True, error_model="numpy")
+def _max_abs(r):
+    m = 0.0
+    for i in range(r.shape[0]):
+        a = abs(r[i])
+        if not np.isfinite(a):
+            return np.inf
+        if a > m:
+            m = a
+    return m
+
+
+@njit(cache=True, error_model="numpy")
 def _apply_correction(c, w_free, w_glob, delta, q, v, v_hat, a1, set_v):
     for k in range(c.shape[0]):
         j = _U(w_free[k])
@@ -143,19 +215,16 @@ def _update(d_ptr, d_idx, d_data, c, r_free, r_free_idx, r_glob, r_in_w, opa, e_
 class LocalWindow:
     """The window's DOF sets, its factor and its element subsets (built by :class:`LocalPhase`)."""
 
-    def __init__(self, phase: LocalPhase, centres: np.ndarray, hot: frozenset = frozenset(),
-                 behind: float | None = None, ahead: float | None = None):
+    def __init__(self, phase: LocalPhase, lo: np.ndarray, hi: np.ndarray,
+                 centres: np.ndarray | None = None, cell: int | None = None):
+        """The free DOFs with reference x in any of the intervals [lo[k], hi[k]] m; ``centres``
+        (n_p,) the pantograph positions it was built for, ``cell`` the hot cell (or None)."""
         model = phase.model
-        lo = centres - (phase.behind if behind is None else behind)
-        hi = centres + (phase.ahead if ahead is None else ahead) + phase.travel
-        self.centres = centres.copy()
-        self.hot = hot
-        cells = np.array(sorted(hot), dtype=float)
-        lo = np.concatenate([lo, cells * HOT_CELL - HOT_MARGIN])
-        hi = np.concatenate([hi, (cells + 1.0) * HOT_CELL + HOT_MARGIN])
+        self.centres = None if centres is None else np.array(centres, dtype=float)
+        self.cell = cell
         xf = phase.x_free
         in_w = np.zeros(xf.shape[0], dtype=bool)
-        for a, b in zip(lo, hi, strict=True):
+        for a, b in zip(np.atleast_1d(lo), np.atleast_1d(hi), strict=True):
             in_w |= (xf >= a) & (xf <= b)
         w_free = np.flatnonzero(in_w)
         in_w_glob = np.zeros(model.n_dof, dtype=bool)
@@ -204,9 +273,10 @@ class LocalPhase:
     model : the catenary model; free (n_free,) its free DOFs, free_index (n_dof,) their positions
     (-1 for fixed); s_mat : the factorised effective matrix S (free x free CSR); d_mat : the linear
     part D of the residual (free x free CSR); loads : external loads with ``restrict`` or None;
-    q_ref : configuration whose x positions define the windows. hot_spots : widen the window by
-    the places that still hold residual after a global correction (pays under gusts: 16.2 against
-    20.0 CPU ms per step at 30 m/s, 25 %; costs 4 % without wind, where it is off).
+    q_ref : configuration whose x positions define the windows. hot_spots : after a global
+    correction, correct the few places still holding residual outside the pantograph window on
+    windows of their own (the hot cells, kept for the run) instead of iterating globally again
+    (under gusts; off without wind, where there are none).
     """
 
     def __init__(self, model: Any, free: np.ndarray, free_index: np.ndarray, s_mat: sp.csr_matrix,
@@ -232,27 +302,50 @@ class LocalPhase:
         self.fe_old = np.zeros(n)
         self.window: LocalWindow | None = None
         self.small: LocalWindow | None = None
+        self.cells: dict[int, LocalWindow] = {}
         self.setups = 0
         self.hot_setups = 0
         self.iterations = 0
+        self.cell_iterations = 0
+        self._step_cells = 0  # cell iterations in the current step
+        self._step_time: float | None = None
+        self._cell_buf = np.zeros(MAX_HOT_CELLS, dtype=np.int64)
 
     def window_for(self, x_p: np.ndarray) -> LocalWindow:
         """The window for pantographs at ``x_p`` (n_p,) m, rebuilt when they have moved on."""
         w = self.window
         if w is None or np.any(x_p > w.centres + self.travel) or np.any(x_p < w.centres):
             x_p = np.asarray(x_p, dtype=float)
-            w = LocalWindow(self, x_p)
+            w = LocalWindow(self, x_p - self.behind, x_p + self.ahead + self.travel, x_p)
             self.window = w
-            self.small = LocalWindow(self, x_p, behind=SMALL_BEHIND, ahead=SMALL_AHEAD)
+            self.small = LocalWindow(self, x_p - SMALL_BEHIND, x_p + SMALL_AHEAD + self.travel,
+                                     x_p)
             self.setups += 1
         return w
 
+    def cell_window(self, cell: int) -> LocalWindow:
+        """The window of hot cell ``cell`` (x in [cell, cell + 1] HOT_CELL, plus the margin)."""
+        w = self.cells.get(cell)
+        if w is None:
+            w = LocalWindow(self, np.array([cell * HOT_CELL - HOT_MARGIN]),
+                            np.array([(cell + 1) * HOT_CELL + HOT_MARGIN]), cell=cell)
+            self.cells[cell] = w
+            self.hot_setups += 1
+        return w
+
     def select(self, x_p: np.ndarray, r_free: np.ndarray, tol: float, allow_hot: bool,
-               current: LocalWindow | None, current_ok: bool) -> LocalWindow | None:
-        """The window to iterate on next: the small one, else the large one (widened by hot
-        spots when ``allow_hot``), whichever has the residual outside it within ``tol``; None
-        when neither has (a global iteration is needed). ``current``/``current_ok``: the window
-        of the last local correction and whether the residual outside it is known within tol."""
+               current: LocalWindow | None, current_ok: bool, t: float | None = None
+               ) -> LocalWindow | None:
+        """The window to iterate on next: the small one, else the large one, whichever has the
+        residual outside it within ``tol``; else (when ``allow_hot``) the hot cell holding the
+        largest residual outside the large window, if the residual above ``tol`` out there sits
+        in few cells; None when a global iteration is needed. ``current``/``current_ok``: the
+        window of the last local correction and whether the residual outside it is known within
+        tol (pantograph windows only). ``t`` [s] identifies the step (cell iterations are
+        limited per step)."""
+        if t != self._step_time:
+            self._step_time = t
+            self._step_cells = 0
         w = self.window_for(x_p)
         small = self.small
         if current is small and current_ok:
@@ -261,30 +354,42 @@ class LocalPhase:
             return small
         if current is w and current_ok:
             return w
-        if _max_abs_masked(r_free, w.in_w_free) <= tol:
+        n_bad, _worst = _outside_above(r_free, w.in_w_free, tol)
+        if n_bad == 0:
             return w
-        if allow_hot and self.hot_spots and self.add_hot_spots(r_free, tol):
-            w = self.window
-            if _max_abs_masked(r_free, w.in_w_free) <= tol:
-                return w
-        return None
+        if not (allow_hot and self.hot_spots) or n_bad > MAX_HOT_DOFS:
+            return None
+        if self._step_cells >= MAX_CELL_ITERATIONS:
+            return None
+        n_bad, n_cells = _bad_cells(r_free, w.in_w_free, tol, self.x_free, HOT_CELL,
+                                    self._cell_buf)
+        if n_cells < 1 or n_cells > MAX_HOT_CELLS:
+            return None
+        return self.cell_window(int(self._cell_buf[0]))
 
-    def add_hot_spots(self, r_free: np.ndarray, tol: float) -> bool:
-        """Widen the window by the cells holding the residual above ``tol`` outside it (only when
-        they are few); True if the window changed."""
+    def correct_cells(self, t: float, q: np.ndarray, v: np.ndarray, delta: np.ndarray,
+                      v_hat: np.ndarray, a1: float, opa: float, r_free: np.ndarray,
+                      f_int: np.ndarray, f_ext: np.ndarray, tol: float, set_v: bool
+                      ) -> tuple[float, int]:
+        """Correct the hot cells holding residual above ``tol`` outside the large window, each
+        on its own window, until none is left (or the step's budget of cell iterations is
+        spent). Returns (max |r| over all free DOFs, number of cell corrections)."""
         w = self.window
-        bad = np.flatnonzero((np.abs(r_free) > tol) & ~w.in_w_free)
-        if bad.size == 0 or bad.size > MAX_HOT_DOFS:
-            return False
-        x = self.x_free[bad]
-        if np.any(np.isnan(x)):
-            return False
-        cells = frozenset(np.floor(x / HOT_CELL).astype(np.int64).tolist()) - w.hot
-        if not cells or len(w.hot) + len(cells) > MAX_HOT_CELLS:
-            return False
-        self.window = LocalWindow(self, w.centres, w.hot | cells)
-        self.hot_setups += 1
-        return True
+        done = 0
+        while self._step_cells < MAX_CELL_ITERATIONS:
+            n_bad, n_cells = _bad_cells(r_free, w.in_w_free, tol, self.x_free, HOT_CELL,
+                                        self._cell_buf)
+            if n_bad == 0 or n_bad > MAX_HOT_DOFS or n_cells < 1 or n_cells > MAX_HOT_CELLS:
+                break
+            for cell in self._cell_buf[:n_cells].tolist():
+                cw = self.cell_window(int(cell))
+                self.begin(cw, t, q, v, None)
+                self.iterate(cw, t, q, v, delta, v_hat, a1, opa, r_free, f_int, f_ext, None,
+                             set_v)
+                done += 1
+                self._step_cells += 1
+        self.cell_iterations += done
+        return _max_abs(r_free), done
 
     def _forces(self, w: LocalWindow, t: float, q: np.ndarray, v: np.ndarray, contact) -> None:
         """fi_new, fe_new on E's DOFs: internal forces of E; wind on E plus contact."""
@@ -297,7 +402,8 @@ class LocalPhase:
         cat_kern.bar_internal_force(q, rd, rl, rea, rto, self.fi_new)
         if w.loads is not None:
             w.loads.add_force(t, q, v, self.fe_new)
-        contact(self.fe_new)
+        if w.cell is None:  # a hot cell lies >= 25 m from every pantograph (module doc)
+            contact(self.fe_new)
 
     def begin(self, w: LocalWindow, t: float, q: np.ndarray, v: np.ndarray, contact) -> None:
         """Record E's forces at the current iterate (before the first local correction)."""
@@ -314,5 +420,7 @@ class LocalPhase:
         _apply_correction(c, w.w_free, w.w_glob, delta, q, v, v_hat, a1, set_v)
         self._forces(w, t, q, v, contact)
         self.iterations += 1
-        return _update(w.d_ptr, w.d_idx, w.d_data, c, r_free, w.r_free, w.r_glob, w.r_in_w, opa,
-                       w.e_dofs, self.fi_new, self.fi_old, self.fe_new, self.fe_old, f_int, f_ext)
+        m_all, m_out = _update(w.d_ptr, w.d_idx, w.d_data, c, r_free, w.r_free, w.r_glob,
+                               w.r_in_w, opa, w.e_dofs, self.fi_new, self.fi_old, self.fe_new,
+                               self.fe_old, f_int, f_ext)
+        return m_all, m_out

@@ -38,12 +38,17 @@ from scipy.linalg import lapack
 
 from ..errors import ConfigError, SimulationError
 from . import _kernels as kern
-from . import _residual
+from . import _refresh, _residual
 from ._local import LocalPhase, supports_local_phase
 from ._step import newmark_predict, newmark_update, newmark_velocity
 from .pantograph import Pantograph
 from .result import RunResult
 
+# Windy runs: the effective matrix is refactorised with the current tangent (_refresh.py) after a
+# step that needed two or more global corrections, at most every REFRESH_MIN_STEPS steps, and at
+# least every REFRESH_MAX_STEPS (measured: docs/dynamics.md, "Windy runs").
+REFRESH_MIN_STEPS = 8
+REFRESH_MAX_STEPS = 50
 __all__ = ["SimulationSettings", "ExternalLoads", "StepView", "simulate", "static_contact_state"]
 
 
@@ -196,6 +201,16 @@ class SkylineCholesky:
         coo = sp.triu(a).tocoo()
         self.bandwidth = int(np.max(coo.col - coo.row)) if coo.nnz else 0
         self.envelope = int(ptr[-1])
+
+    @classmethod
+    def from_factor(cls, first: np.ndarray, ptr: np.ndarray, vals: np.ndarray,
+                    bandwidth: int) -> SkylineCholesky:
+        """A factor already computed in the profile ``first``/``ptr`` (``skyline_factor``)."""
+        self = cls.__new__(cls)
+        self.first, self.ptr, self.vals = first, ptr, vals
+        self.bandwidth = int(bandwidth)
+        self.envelope = int(ptr[-1])
+        return self
 
     def solve(self, b: np.ndarray) -> np.ndarray:
         if b.ndim == 1:
@@ -840,6 +855,14 @@ def _simulate(
                            loads, q_static,
                            hot_spots=loads is not None and bool(getattr(loads, "active", True)))
 
+    refreshes = 0
+    last_refresh = 0
+    n_global_prev = 0
+    t_refresh = 0.0
+    refresher = None
+    if (local is not None and loads is not None and bool(getattr(loads, "active", True))
+            and method == "skyline" and _refresh.available(model)):
+        refresher = _refresh.TangentRefresh(model, d_mat, opa)
     def contact_into(f: np.ndarray) -> None:
         np.add(head_ref, u[:, 0], out=head_abs)
         kern.contact_all(q, dofs_all, length_all, chain_ptr, x_p, head_abs, kc, guess, f, fc, cy,
@@ -858,6 +881,15 @@ def _simulate(
         bp = np.einsum("pij,pj->pi", pm, up_ahat) + opa * np.einsum("pij,pj->pi", pc, up_vhat)
         du = h * up_v + 0.5 * h * h * up_a
         u = u + du
+        if refresher is not None and (n - last_refresh >= REFRESH_MAX_STEPS or (
+                n_global_prev >= 2 and n - last_refresh >= REFRESH_MIN_STEPS)):
+            # windy runs: the effective matrix with the tangent at the current state
+            t4 = perf()
+            solver = refresher.factor(q)
+            solver_is_s = False
+            refreshes += 1
+            last_refresh = n
+            t_refresh += perf() - t4
         tui = settings.tangent_update_interval
         if tui and n % tui == 0 and free.size:
             kt = sp.csr_matrix(model.tangent_stiffness(q))[free][:, free]
@@ -868,6 +900,7 @@ def _simulate(
         w_p = wind_at(t, x_p)
         fair = f_air(w_p)
         it = 0
+        n_global = 0
         rmax0 = None
         refactored = False
         refactor_coupling = False
@@ -948,10 +981,21 @@ def _simulate(
                 refactor_coupling = True
                 max_it = it + int(settings.max_iterations)
             if local is not None and coupling is None and not refactored:
-                w = local.select(x_p, r_free, tol, it > 0, w_cur, outside_ok)
+                w = local.select(x_p, r_free, tol, it > 0, w_cur, outside_ok, t)
                 if w is not None:
                     # the rest of the residual lies in the window: iterate there only (_local.py)
                     t3 = perf()
+                    if w.cell is not None:
+                        # places outside the pantograph window: hot cells (_local.py)
+                        # (one sweep over them counts as one iteration; the corrections are
+                        # counted in hot_cell_iterations)
+                        rmax, _n_cells = local.correct_cells(t, q, v, delta, v_hat, a1, opa,
+                                                             r_free, f_int, f_ext, tol, set_v)
+                        t_local += perf() - t3
+                        evaluated = True
+                        w_cur = None
+                        it += 1
+                        continue
                     if w is not w_cur:
                         local.begin(w, t, q, v, contact_into)
                         w_cur = w
@@ -972,6 +1016,7 @@ def _simulate(
                 corr = coupling.correction(r_free, rp, u, du, p_inv, touch, n_mass)
             elif free.size:
                 corr = -solver.solve(r_free)
+                n_global += 1
                 if n_p:
                     kern.pantograph_update(p_inv, n_mass, touch, rp, du, u)
             else:
@@ -984,6 +1029,7 @@ def _simulate(
                 kern.scatter_add(free, corr, q)
             it += 1
         iters_total += it
+        n_global_prev = n_global
         iters_max = max(iters_max, it)
         newmark_update(free, delta, a_hat, v_hat, a0, a1, a, v)
         up_a = a0 * du + up_ahat
@@ -1023,6 +1069,9 @@ def _simulate(
         "local_phase_time_s": t_local,
         "local_iterations_total": int(local.iterations) if local is not None else 0,
         "local_window_setups": int(local.setups + local.hot_setups) if local is not None else 0,
+        "hot_cell_iterations": int(local.cell_iterations) if local is not None else 0,
+        "tangent_refreshes": int(refreshes),
+        "tangent_refresh_time_s": t_refresh,
         "dropper_slack_samples": int(n_slack_events),
         "min_dropper_force_N": float(min_dropper_force) if has_droppers else 0.0,
     }

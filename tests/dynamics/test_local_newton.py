@@ -130,3 +130,58 @@ def test_windy_run_local_equals_global():
     assert runs[0].solver["local_iterations_total"] > 0
     assert np.abs(runs[0].contact_force - runs[1].contact_force).max() < 1e-3
     assert np.abs(runs[0].contact_y - runs[1].contact_y).max() < 1e-7
+
+
+@pytest.fixture(scope="module")
+def gusty_runs(simple):
+    """benchmark-simple under a 30 m/s, 25 % gust field: local phase with hot cells and tangent
+    refreshes against all-global iterations, and snapshots of the local run."""
+    from pantowind.aerodynamics import mean_wind_static_state
+
+    model = simple.model
+    blown = mean_wind_static_state(model, simple, 30.0)
+    grid = LineGrid.for_catenary(model, spacing=WindSettings().grid_spacing)
+    field = generate_field(grid, 30.0, 0.25, 7, dataclasses.replace(WindSettings(), duration=1.2))
+    loads = WindLoads(model, field, 30.0, AerodynamicSettings())
+    settings = _settings(time_step=2e-3, end_x=160.0)
+    snapshots = []
+
+    def keep(view):
+        if view.step % 10 == 0 and view.step > 0:
+            snapshots.append((view.time, view.q.copy(), view.v.copy(), view.a.copy()))
+
+    local = simulate(blown, [_pantograph()], SPEED, settings, loads=loads, observer=keep)
+    glob = simulate(blown, [_pantograph()], SPEED, settings, loads=loads, local_newton=False)
+    return blown, loads, local, glob, snapshots
+
+
+def test_gusty_run_with_refreshes_and_hot_cells_matches_global_iterations(gusty_runs):
+    _, _, local, glob, _ = gusty_runs
+    s = local.solver
+    assert s["tangent_refreshes"] > 0 and s["hot_cell_iterations"] > 0
+    assert glob.solver["tangent_refreshes"] == 0 and glob.solver["local_iterations_total"] == 0
+    assert np.abs(local.contact_force - glob.contact_force).max() < TOL
+    assert np.abs(local.contact_y - glob.contact_y).max() < 1e-6  # m
+
+
+def test_gusty_steps_meet_the_tolerance_recomputed_from_scratch(gusty_runs):
+    """As above with the wind loads: M a + C v + f_int(q) - f_grav - f_wind(t, q, v) from the
+    model's and the loads' public functions, at every 10th accepted step of the local run."""
+    blown, loads, local, _, snapshots = gusty_runs
+    model = blown.model
+    free = model.free_dofs
+    mass = sp.csr_matrix(model.mass)
+    k0 = sp.csr_matrix(model.tangent_stiffness(blown.q))
+    damping = model.rayleigh_alpha * mass + model.rayleigh_beta * k0
+    f_grav = np.asarray(model.gravity_force) + np.asarray(model.constant_force)
+    d = model.contact_wires[0].element_dofs
+    x_start = local.attrs["start_x"]
+    assert len(snapshots) > 50
+    worst = 0.0
+    for t, q, v, a in snapshots:
+        r = mass @ a + damping @ v + model.internal_force(q) - f_grav - loads.force(t, q, v)
+        near = np.flatnonzero(np.abs(q[d[:, 0]] - (x_start + SPEED * t)) < 3.0)
+        skip = np.zeros(model.n_dof, dtype=bool)
+        skip[d[near].ravel()] = True
+        worst = max(worst, np.abs(r[free[~skip[free]]]).max())
+    assert worst <= TOL * (1 + 1e-6)
