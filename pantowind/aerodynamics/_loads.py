@@ -224,6 +224,10 @@ class WindLoads:
     reference_q : (n_dof,) configuration whose x positions locate the Gauss points on the grid
         (default: the model's ``q_initial``; needed only with a field).
 
+    ``evaluation`` (from ``settings.load_evaluation``) tells the integrator whether to call
+    :meth:`add_force` once per time step at the predicted state (``"predictor"``) or at every
+    Newton iterate (``"iterate"``).
+
     With ``mean_speed == 0`` and no field (or an all-zero field) the loads are off:
     :meth:`add_force` adds nothing, so a zero-wind run is exactly the no-wind run (the still-air
     drag of the moving wires is not modelled).
@@ -239,6 +243,7 @@ class WindLoads:
         reference_q: np.ndarray | None = None,
     ):
         self.settings = settings or AerodynamicSettings()
+        self.evaluation = self.settings.load_evaluation
         self.mean_speed = float(mean_speed)
         if not np.isfinite(self.mean_speed):
             raise ConfigError(f"mean wind speed must be finite, got {mean_speed!r}")

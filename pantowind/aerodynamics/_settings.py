@@ -17,6 +17,8 @@ from ._coefficients import (
 DEFAULT_AIR_DENSITY = 1.225
 #: Kinematic viscosity of air [m^2/s], ISO 2533 at sea level: mu 1.789e-5 Pa s / rho 1.225 kg/m^3.
 DEFAULT_KINEMATIC_VISCOSITY = 1.46e-5
+#: Values of ``AerodynamicSettings.load_evaluation``.
+LOAD_EVALUATIONS = ("predictor", "iterate")
 
 
 @dataclass(frozen=True)
@@ -33,6 +35,11 @@ class AerodynamicSettings:
     round_wire_drag_coefficient : if set, this constant C_D for every round wire (no Re law).
     gauss_points : Gauss points per element for the consistent nodal loads (1-6).
     droppers : whether the droppers carry wind load.
+    load_evaluation : at which state of a time step the loads (and so the wire velocity in U_r,
+        the aerodynamic damping) are evaluated: ``"predictor"`` (once per step, at t_{n+1} and
+        the step's predicted positions and velocities, then held during its Newton iterations)
+        or ``"iterate"`` (at every Newton iterate: the fully implicit loads). The two differ by
+        about the integrator's residual tolerance (docs/aerodynamics.md, "Load evaluation").
     """
 
     air_density: float = DEFAULT_AIR_DENSITY
@@ -42,6 +49,7 @@ class AerodynamicSettings:
     round_wire_drag_coefficient: float | None = None
     gauss_points: int = 3
     droppers: bool = True
+    load_evaluation: str = "predictor"
 
     def __post_init__(self) -> None:
         problems = []
@@ -50,6 +58,10 @@ class AerodynamicSettings:
         if not self.kinematic_viscosity > 0:
             problems.append(
                 f"kinematic_viscosity must be positive, got {self.kinematic_viscosity!r}"
+            )
+        if self.load_evaluation not in LOAD_EVALUATIONS:
+            problems.append(
+                f"load_evaluation must be one of {LOAD_EVALUATIONS}, got {self.load_evaluation!r}"
             )
         if not 1 <= int(self.gauss_points) <= 6:
             problems.append(f"gauss_points must be 1..6, got {self.gauss_points!r}")
@@ -85,8 +97,9 @@ def read_aerodynamic_settings(reader: TableReader) -> AerodynamicSettings:
 
     Keys (all optional): ``air_density`` [kg/m^3], ``kinematic_viscosity`` [m^2/s],
     ``contact_wire_coefficients`` (set name or path), ``round_wire_drag`` (law name or path),
-    ``round_wire_drag_coefficient`` (constant C_D), ``gauss_points``, ``droppers`` (bool).
-    Problems are recorded on ``reader`` (the caller's ``finish()`` raises them); the coefficient
+    ``round_wire_drag_coefficient`` (constant C_D), ``gauss_points``, ``droppers`` (bool),
+    ``load_evaluation`` ("predictor" or "iterate"). Problems are recorded on ``reader`` (the
+    caller's ``finish()`` raises them); the coefficient
     files named are read and checked here too.
     """
     d = AerodynamicSettings()
@@ -97,6 +110,7 @@ def read_aerodynamic_settings(reader: TableReader) -> AerodynamicSettings:
     cd = reader.number("round_wire_drag_coefficient", None, positive=True)
     ng = reader.integer("gauss_points", d.gauss_points, minimum=1, maximum=6)
     dr = reader.boolean("droppers", d.droppers)
+    ev = reader.string("load_evaluation", d.load_evaluation, choices=LOAD_EVALUATIONS)
     for key, loader, value in (
         ("contact_wire_coefficients", load_section_coefficients, cw),
         ("round_wire_drag", load_cylinder_drag, rw),
@@ -118,6 +132,7 @@ def read_aerodynamic_settings(reader: TableReader) -> AerodynamicSettings:
             round_wire_drag_coefficient=cd,
             gauss_points=ng,
             droppers=dr,
+            load_evaluation=ev if ev in LOAD_EVALUATIONS else d.load_evaluation,
         )
     except ConfigError:
         return d  # the problems are already on the reader

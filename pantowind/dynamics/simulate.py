@@ -124,6 +124,10 @@ class ExternalLoads(Protocol):
     def pantograph_wind(self, t: float, x: np.ndarray) -> np.ndarray:
         """Crosswind speed W [m/s] at the pantographs at positions ``x`` (n_p,) -> (n_p,)."""
 
+    # optional: ``evaluation = "predictor"`` asks for one add_force per time step, at t_{n+1} and
+    # the step's predicted (q, qdot), held during the Newton iterations; otherwise ("iterate")
+    # add_force is called at every Newton iterate.
+
 
 @dataclass
 class StepView:
@@ -551,6 +555,7 @@ def _simulate(
     progress: bool = False,
     attrs: dict[str, Any] | None = None,
     local_newton: bool = True,
+    tangent_refresh: bool = True,
 ) -> RunResult:
     """Run the pantographs along the catenary at ``train_speed`` [m/s] and record the run.
 
@@ -562,6 +567,7 @@ def _simulate(
     train_speed : m/s, constant.
     settings : :class:`SimulationSettings`.
     loads : optional :class:`ExternalLoads` (wind): ``add_force`` is called at every Newton iterate,
+        or once per step at the predicted state when ``loads.evaluation == "predictor"``;
         ``pantograph_wind`` once per step (at t_{n+1}); the head gets ``F_air(W)``.
     initial : optional ``(q0, head_heights)`` of a precomputed static contact state
         (:func:`static_contact_state`) for these pantographs and start position.
@@ -570,6 +576,9 @@ def _simulate(
     local_newton : after the first global correction of a step, iterate on a window around the
         pantographs only, while the residual outside it is within the tolerance (``_local.py``;
         same convergence test, fewer operations). False: every iteration is global.
+    tangent_refresh : with active wind loads and the local phase, refactorise the effective matrix
+        with the current tangent when a step needed two global corrections (``_refresh.py``;
+        changes the iteration matrix, not the convergence test). False: the constant matrix.
     """
     settings = settings or SimulationSettings()
     settings.check()
@@ -750,11 +759,24 @@ def _simulate(
         nvec = chord / np.linalg.norm(chord, axis=1)[:, None]
         slack_data = (free_index[dd], np.hstack([nvec, -nvec]), opa * ea / l0)
 
+    # loads evaluated once per step at its predicted state (ExternalLoads.evaluation)
+    frozen = (loads is not None and getattr(loads, "evaluation", "iterate") == "predictor"
+              and bool(getattr(loads, "active", True)))
+    f_aero = np.zeros(model.n_dof)
+    frozen_t = [None]
+
     def external(t: float, qq: np.ndarray, vv: np.ndarray, uu: np.ndarray) -> None:
         """Fill f_ext (catenary) and the contact force, touched counts, lateral position, gap."""
-        f_ext[:] = base_force
-        if loads is not None:
-            loads.add_force(t, qq, vv, f_ext)
+        if frozen:
+            if frozen_t[0] != t:
+                f_aero[:] = 0.0
+                loads.add_force(t, qq, vv, f_aero)
+                frozen_t[0] = t
+            np.add(base_force, f_aero, out=f_ext)
+        else:
+            f_ext[:] = base_force
+            if loads is not None:
+                loads.add_force(t, qq, vv, f_ext)
         if n_p:
             np.add(head_ref, uu[:, 0], out=head_abs)
             kern.contact_all(qq, dofs_all, length_all, chain_ptr, x_at(t), head_abs, kc, guess,
@@ -852,7 +874,7 @@ def _simulate(
     if (local_newton and n_p and free.size and not exact and not settings.tangent_update_interval
             and supports_local_phase(model, loads)):
         local = LocalPhase(model, free, free_index, s_mat, (c_m * mass + (c_k - opa) * k0).tocsr(),
-                           loads, q_static,
+                           None if frozen else loads, q_static,
                            hot_spots=loads is not None and bool(getattr(loads, "active", True)))
 
     refreshes = 0
@@ -860,7 +882,8 @@ def _simulate(
     n_global_prev = 0
     t_refresh = 0.0
     refresher = None
-    if (local is not None and loads is not None and bool(getattr(loads, "active", True))
+    if (tangent_refresh and local is not None and loads is not None
+            and bool(getattr(loads, "active", True))
             and method == "skyline" and _refresh.available(model)):
         refresher = _refresh.TangentRefresh(model, d_mat, opa)
     def contact_into(f: np.ndarray) -> None:

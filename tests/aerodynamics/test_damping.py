@@ -113,9 +113,11 @@ def test_no_wind_no_decay():
     assert abs(zeta) < 1e-3
 
 
-def test_damping_through_the_dynamics_integrator():
+@pytest.mark.parametrize("evaluation", ["predictor", "iterate"])
+def test_damping_through_the_dynamics_integrator(evaluation):
     # the same free vibration integrated by pantowind.dynamics.simulate (Newmark average
-    # acceleration, modified Newton, the wind loads as its `loads` hook), no pantograph
+    # acceleration, modified Newton, the wind loads as its `loads` hook), no pantograph; the
+    # loads evaluated once per step at the predicted state or at every Newton iterate
     import types
 
     from pantowind.dynamics import SimulationSettings, simulate
@@ -124,7 +126,7 @@ def test_damping_through_the_dynamics_integrator():
     model = single_wire_model(
         L, T, M, EA, EI, D, 16, ends="balance_weight", gravity=False, height=5.3
     )
-    settings = AerodynamicSettings()
+    settings = AerodynamicSettings(load_evaluation=evaluation)
     q_static = mean_wind_static_state(model, solve_static(model), U, settings)
     nodes = model.parts["contact_wire_nodes"]
     x = model.q_initial[nodes]

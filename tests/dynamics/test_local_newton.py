@@ -132,17 +132,22 @@ def test_windy_run_local_equals_global():
     assert np.abs(runs[0].contact_y - runs[1].contact_y).max() < 1e-7
 
 
-@pytest.fixture(scope="module")
-def gusty_runs(simple):
+_GUSTY: dict = {}
+
+
+def _gusty_runs(simple, evaluation):
     """benchmark-simple under a 30 m/s, 25 % gust field: local phase with hot cells and tangent
-    refreshes against all-global iterations, and snapshots of the local run."""
+    refreshes against all-global iterations, and snapshots of the local run; the wind loads
+    evaluated at every Newton iterate or once per step at the predicted state."""
     from pantowind.aerodynamics import mean_wind_static_state
 
+    if evaluation in _GUSTY:
+        return _GUSTY[evaluation]
     model = simple.model
     blown = mean_wind_static_state(model, simple, 30.0)
     grid = LineGrid.for_catenary(model, spacing=WindSettings().grid_spacing)
     field = generate_field(grid, 30.0, 0.25, 7, dataclasses.replace(WindSettings(), duration=1.2))
-    loads = WindLoads(model, field, 30.0, AerodynamicSettings())
+    loads = WindLoads(model, field, 30.0, AerodynamicSettings(load_evaluation=evaluation))
     settings = _settings(time_step=2e-3, end_x=160.0)
     snapshots = []
 
@@ -152,11 +157,13 @@ def gusty_runs(simple):
 
     local = simulate(blown, [_pantograph()], SPEED, settings, loads=loads, observer=keep)
     glob = simulate(blown, [_pantograph()], SPEED, settings, loads=loads, local_newton=False)
-    return blown, loads, local, glob, snapshots
+    _GUSTY[evaluation] = (blown, loads, local, glob, snapshots)
+    return _GUSTY[evaluation]
 
 
-def test_gusty_run_with_refreshes_and_hot_cells_matches_global_iterations(gusty_runs):
-    _, _, local, glob, _ = gusty_runs
+@pytest.mark.parametrize("evaluation", ["iterate", "predictor"])
+def test_gusty_run_with_refreshes_and_hot_cells_matches_global_iterations(simple, evaluation):
+    _, _, local, glob, _ = _gusty_runs(simple, evaluation)
     s = local.solver
     assert s["tangent_refreshes"] > 0 and s["hot_cell_iterations"] > 0
     assert glob.solver["tangent_refreshes"] == 0 and glob.solver["local_iterations_total"] == 0
@@ -164,10 +171,11 @@ def test_gusty_run_with_refreshes_and_hot_cells_matches_global_iterations(gusty_
     assert np.abs(local.contact_y - glob.contact_y).max() < 1e-6  # m
 
 
-def test_gusty_steps_meet_the_tolerance_recomputed_from_scratch(gusty_runs):
+def test_gusty_steps_meet_the_tolerance_recomputed_from_scratch(simple):
     """As above with the wind loads: M a + C v + f_int(q) - f_grav - f_wind(t, q, v) from the
-    model's and the loads' public functions, at every 10th accepted step of the local run."""
-    blown, loads, local, _, snapshots = gusty_runs
+    model's and the loads' public functions, at every 10th accepted step of the local run (loads
+    at every iterate: with loads held at the predicted state the step's residual is another)."""
+    blown, loads, local, _, snapshots = _gusty_runs(simple, "iterate")
     model = blown.model
     free = model.free_dofs
     mass = sp.csr_matrix(model.mass)
