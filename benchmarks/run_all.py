@@ -26,6 +26,7 @@ BENCHMARKS = (
     ("bench_windkernel.py", []),
     ("bench_dynamics.py", ["--length", "300"]),
     ("bench_aerodynamics.py", []),
+    ("bench_windy_step.py", []),
     ("bench_campaign.py", []),
     ("bench_report.py", []),
 )
