@@ -102,26 +102,6 @@ def _max_abs_masked(r, mask):
 
 
 @njit(cache=True, error_model="numpy")
-def _outside_above(r, mask, tol):
-    """(number of i with mask[i] False and |r[i]| > tol, the index of the largest such |r[i]|);
-    a non-finite value counts as above the tolerance."""
-    n = 0
-    worst = -1
-    m = 0.0
-    for i in range(r.shape[0]):
-        if not mask[i]:
-            a = abs(r[i])
-            if not (a <= tol):
-                n += 1
-                if not np.isfinite(a):
-                    return n, i
-                if a > m:
-                    m = a
-                    worst = i
-    return n, worst
-
-
-@njit(cache=True, error_model="numpy")
 def _bad_cells(r, mask, tol, x, cell_length, cells):
     """The residual above ``tol`` outside ``mask``: returns (number of such DOFs, number of
     distinct cells floor(x / cell_length) they lie in, written to ``cells[:n]`` worst first);
@@ -130,6 +110,7 @@ def _bad_cells(r, mask, tol, x, cell_length, cells):
     n_bad = 0
     n_cells = 0
     worst = 0.0
+    worst_cell = 0
     for i in range(r.shape[0]):
         if mask[i]:
             continue
@@ -140,33 +121,26 @@ def _bad_cells(r, mask, tol, x, cell_length, cells):
         if not (np.isfinite(a) and np.isfinite(x[i])):
             return n_bad, -1
         c = np.int64(np.floor(x[i] / cell_length))
+        if a > worst:
+            worst = a
+            worst_cell = n_cells
         found = False
         for k in range(n_cells):
             if cells[k] == c:
                 found = True
+                if a >= worst:
+                    worst_cell = k
                 break
         if not found:
             if n_cells == cells.shape[0]:
                 return n_bad, n_cells + 1
             cells[n_cells] = c
             n_cells += 1
-            if a > worst:  # keep the worst cell first
-                worst = a
-                cells[n_cells - 1] = cells[0]
-                cells[0] = c
+    if n_cells > 1 and worst_cell != 0:  # the worst cell first
+        c = cells[worst_cell]
+        cells[worst_cell] = cells[0]
+        cells[0] = c
     return n_bad, n_cells
-
-
-@njit(cache=True, error_model="numpy")
-def _max_abs(r):
-    m = 0.0
-    for i in range(r.shape[0]):
-        a = abs(r[i])
-        if not np.isfinite(a):
-            return np.inf
-        if a > m:
-            m = a
-    return m
 
 
 @njit(cache=True, error_model="numpy")
@@ -310,6 +284,7 @@ class LocalPhase:
         self._step_cells = 0  # cell iterations in the current step
         self._step_time: float | None = None
         self._cell_buf = np.zeros(MAX_HOT_CELLS, dtype=np.int64)
+        self._no_mask = np.zeros(self.free.shape[0], dtype=bool)
 
     def window_for(self, x_p: np.ndarray) -> LocalWindow:
         """The window for pantographs at ``x_p`` (n_p,) m, rebuilt when they have moved on."""
@@ -354,16 +329,13 @@ class LocalPhase:
             return small
         if current is w and current_ok:
             return w
-        n_bad, _worst = _outside_above(r_free, w.in_w_free, tol)
-        if n_bad == 0:
+        if _max_abs_masked(r_free, w.in_w_free) <= tol:
             return w
-        if not (allow_hot and self.hot_spots) or n_bad > MAX_HOT_DOFS:
-            return None
-        if self._step_cells >= MAX_CELL_ITERATIONS:
+        if not (allow_hot and self.hot_spots) or self._step_cells >= MAX_CELL_ITERATIONS:
             return None
         n_bad, n_cells = _bad_cells(r_free, w.in_w_free, tol, self.x_free, HOT_CELL,
                                     self._cell_buf)
-        if n_cells < 1 or n_cells > MAX_HOT_CELLS:
+        if n_bad > MAX_HOT_DOFS or n_cells < 1 or n_cells > MAX_HOT_CELLS:
             return None
         return self.cell_window(int(self._cell_buf[0]))
 
@@ -389,7 +361,7 @@ class LocalPhase:
                 done += 1
                 self._step_cells += 1
         self.cell_iterations += done
-        return _max_abs(r_free), done
+        return _max_abs_masked(r_free, self._no_mask), done
 
     def _forces(self, w: LocalWindow, t: float, q: np.ndarray, v: np.ndarray, contact) -> None:
         """fi_new, fe_new on E's DOFs: internal forces of E; wind on E plus contact."""

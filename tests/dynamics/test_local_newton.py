@@ -69,31 +69,37 @@ def test_local_phase_is_used_and_matches_global_iterations(both_runs):
                                   glob.dropper_slack_fraction > 0)
 
 
-def test_every_step_meets_the_tolerance_recomputed_from_scratch(simple, both_runs):
-    """Newmark residual M a + C v + f_int(q) - f_ext on every free DOF, from the model's public
-    matrices and internal forces, at every 10th accepted step of the local-phase run. The DOFs of
-    the contact-wire elements under the pantograph (where the penalty force enters) are left out."""
-    local, _, snapshots = both_runs
-    model = simple.model
+def _worst_scratch_residual(state, run, snapshots, loads=None) -> float:
+    """max over the snapshots and the free DOFs of the Newmark residual
+    M a + C v + f_int(q) - f_grav (- f_wind(t, q, v)) from the model's (and the loads') public
+    functions; the DOFs of the contact-wire elements under the pantograph (where the penalty force
+    enters) are left out."""
+    model = state.model
     free = model.free_dofs
     mass = sp.csr_matrix(model.mass)
-    k0 = sp.csr_matrix(model.tangent_stiffness(simple.q))
+    k0 = sp.csr_matrix(model.tangent_stiffness(state.q))
     damping = model.rayleigh_alpha * mass + model.rayleigh_beta * k0
     f_grav = np.asarray(model.gravity_force) + np.asarray(model.constant_force)
-    chain = model.contact_wires[0]
-    d = chain.element_dofs
-    x_start = local.attrs["start_x"]
+    d = model.contact_wires[0].element_dofs
+    x_start = run.attrs["start_x"]
     assert len(snapshots) > 50
     worst = 0.0
     for t, q, v, a in snapshots:
         r = mass @ a + damping @ v + model.internal_force(q) - f_grav
-        x_p = x_start + SPEED * t
-        near = np.flatnonzero(np.abs(q[d[:, 0]] - x_p) < 3.0)
+        if loads is not None:
+            r -= loads.force(t, q, v)
+        near = np.flatnonzero(np.abs(q[d[:, 0]] - (x_start + SPEED * t)) < 3.0)
         skip = np.zeros(model.n_dof, dtype=bool)
         skip[d[near].ravel()] = True
-        keep = free[~skip[free]]
-        worst = max(worst, np.abs(r[keep]).max())
-    assert worst <= TOL * (1 + 1e-6)
+        worst = max(worst, np.abs(r[free[~skip[free]]]).max())
+    return worst
+
+
+def test_every_step_meets_the_tolerance_recomputed_from_scratch(simple, both_runs):
+    """The step residual at every 10th accepted step of the local-phase run, recomputed from
+    scratch (``_worst_scratch_residual``)."""
+    local, _, snapshots = both_runs
+    assert _worst_scratch_residual(simple, local, snapshots) <= TOL * (1 + 1e-6)
 
 
 def test_restricted_wind_loads_add_up_to_the_full_loads(simple):
@@ -172,24 +178,8 @@ def test_gusty_run_with_refreshes_and_hot_cells_matches_global_iterations(simple
 
 
 def test_gusty_steps_meet_the_tolerance_recomputed_from_scratch(simple):
-    """As above with the wind loads: M a + C v + f_int(q) - f_grav - f_wind(t, q, v) from the
-    model's and the loads' public functions, at every 10th accepted step of the local run (loads
-    at every iterate: with loads held at the predicted state the step's residual is another)."""
+    """As above with the wind loads (f_wind(t, q, v) of the loads' public ``force``), at every
+    10th accepted step of the local run (loads at every iterate: with loads held at the predicted
+    state the step's residual is another)."""
     blown, loads, local, _, snapshots = _gusty_runs(simple, "iterate")
-    model = blown.model
-    free = model.free_dofs
-    mass = sp.csr_matrix(model.mass)
-    k0 = sp.csr_matrix(model.tangent_stiffness(blown.q))
-    damping = model.rayleigh_alpha * mass + model.rayleigh_beta * k0
-    f_grav = np.asarray(model.gravity_force) + np.asarray(model.constant_force)
-    d = model.contact_wires[0].element_dofs
-    x_start = local.attrs["start_x"]
-    assert len(snapshots) > 50
-    worst = 0.0
-    for t, q, v, a in snapshots:
-        r = mass @ a + damping @ v + model.internal_force(q) - f_grav - loads.force(t, q, v)
-        near = np.flatnonzero(np.abs(q[d[:, 0]] - (x_start + SPEED * t)) < 3.0)
-        skip = np.zeros(model.n_dof, dtype=bool)
-        skip[d[near].ravel()] = True
-        worst = max(worst, np.abs(r[free[~skip[free]]]).max())
-    assert worst <= TOL * (1 + 1e-6)
+    assert _worst_scratch_residual(blown, local, snapshots, loads) <= TOL * (1 + 1e-6)
