@@ -4,7 +4,7 @@ VENV   ?= .venv
 BIN     = $(VENV)/bin
 JOBS   ?= 2
 
-.PHONY: install test lint bench reference smoke clean
+.PHONY: install test lint bench reference smoke validate clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV) || python3 -m venv $(VENV)
@@ -30,6 +30,10 @@ smoke:
 	rm -rf runs/smoke
 	$(BIN)/pantowind run campaigns/smoke.toml --out runs/smoke
 	$(BIN)/pantowind report runs/smoke --pdf runs/smoke/report.pdf --csv runs/smoke/jobs.csv --summary-csv runs/smoke/summary.csv
+
+validate:
+	mkdir -p runs
+	$(BIN)/pantowind validate chengdu-chongqing --save runs/cc-validation.h5 --json runs/cc-validation.json
 
 clean:
 	rm -rf runs build *.egg-info .pytest_cache
