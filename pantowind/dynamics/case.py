@@ -224,6 +224,15 @@ def read_case_tables(reader: TableReader, base_dir: str | Path | None = None) ->
             aero = read_aerodynamic_settings(a)
         except ImportError:
             a.error("", "aerodynamic loads are not available in this version of pantowind")
+    else:
+        # the defaults, resolved here so that they are part of a campaign's fingerprint (a later
+        # change of a default must not pass for the same configuration)
+        try:
+            from ..aerodynamics import AerodynamicSettings
+
+            aero = AerodynamicSettings()
+        except ImportError:  # pragma: no cover - the package ships with aerodynamics
+            pass
     case = Case(
         catenary=_resolve(catenary, base) if isinstance(catenary, str) else "",
         pantographs=pantographs,

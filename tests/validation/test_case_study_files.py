@@ -101,3 +101,19 @@ def test_12_span_tuning_copy_has_the_presets_values():
     (section,) = short.sections
     assert section.span_lengths == (full.sections[0].span_lengths[0],) * 12
     assert section.dropper_positions == full.sections[0].dropper_positions
+
+
+def test_aerodynamic_defaults_are_part_of_the_fingerprint(tmp_path):
+    """A campaign without an [aerodynamics] table is fingerprinted with the resolved defaults:
+    the same as the table written out with its defaults, another one when a setting differs (so
+    a changed default cannot resume a store made under the old one)."""
+    text = (REPO / "campaigns" / "chengdu-chongqing-crosswind-quick.toml").read_text()
+    plain = load_campaign(REPO / "campaigns" / "chengdu-chongqing-crosswind-quick.toml")
+    variants = {}
+    for name, table in (("defaults", 'load_evaluation = "predictor"\ngauss_points = 3\n'),
+                        ("iterate", 'load_evaluation = "iterate"\n')):
+        path = tmp_path / f"{name}.toml"
+        path.write_text(text + f"\n[aerodynamics]\n{table}")
+        variants[name] = load_campaign(path).fingerprint
+    assert variants["defaults"] == plain.fingerprint
+    assert variants["iterate"] != plain.fingerprint
