@@ -891,7 +891,8 @@ def _simulate(
         kern.contact_all(q, dofs_all, length_all, chain_ptr, x_p, head_abs, kc, guess, f, fc, cy,
                          gap, touch, c_elem, c_xi)
 
-    set_v = loads is not None
+    # the wire velocity of an iterate is needed only where the loads are evaluated there
+    set_v = loads is not None and not frozen
     perf = _time.process_time  # CPU time: the split stays meaningful on a loaded machine
     for n in range(1, n_steps + 1):
         t = n * h
@@ -936,7 +937,7 @@ def _simulate(
             if not evaluated:
                 outside_ok = False
                 w_cur = None
-                if loads is not None:
+                if loads is not None and (not frozen or it == 0):
                     newmark_velocity(free, delta, v_hat, a1, v)
                 incremental = it > 0 and solver_is_s and coupling is None and free.size
                 if incremental:
