@@ -22,6 +22,7 @@ import os
 import sys
 import time
 import traceback
+from collections.abc import Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -30,7 +31,7 @@ from ..errors import ConfigError, Interrupted, Problem, RunStopped
 from ._jobs import Job, expand_jobs
 from ._schema import Campaign
 from ._signals import StopOnSignal
-from ._store import JobOutcome, StoreWriter, read_manifest, scan_records
+from ._store import JobOutcome, StoreWriter, read_manifest, reusable_records, scan_records
 from ._work import WorkerContext, execute_job
 
 BACKENDS = ("local", "serial", "dask")
@@ -93,6 +94,7 @@ class RunSummary:
     pending: int
     ran: int = 0
     found_done: int = 0
+    reused: int = 0  # done records copied in from other stores (``reuse``)
     rerun_damaged: list[tuple[str, str]] = field(default_factory=list)
     failures: list[tuple[str, str]] = field(default_factory=list)  # (job_id, error) of this call
     wall_s: float = 0.0
@@ -113,12 +115,14 @@ class RunSummary:
 @dataclass
 class PlannedJob:
     job: Job
-    status: str  # "done", "failed" (stored) or "pending"
+    status: str  # "done", "failed" (stored), "reuse" (in a --reuse store) or "pending"
 
 
-def plan(campaign: Campaign, out_dir: str | Path) -> list[PlannedJob]:
-    """Jobs with their stored status (read-only: for ``--dry-run``). Refuses, like a run would, a
-    store written by a different campaign."""
+def plan(campaign: Campaign, out_dir: str | Path,
+         reuse: Sequence[str | Path] = ()) -> list[PlannedJob]:
+    """Jobs with their stored status (read-only: for ``--dry-run``); ``reuse`` as in
+    :func:`run_campaign` (status ``reuse`` for a pending job a run would copy in). Refuses, like a
+    run would, a store written by a different campaign."""
     from ._store import check_compatible
 
     out_dir = Path(out_dir)
@@ -131,9 +135,13 @@ def plan(campaign: Campaign, out_dir: str | Path) -> list[PlannedJob]:
                 [Problem(str(out_dir), "", f"refusing to resume: {r}") for r in reasons]
             )
         rows = scan_records(out_dir)
+    jobs = expand_jobs(campaign)
+    reused = reusable_records(reuse, (j.job_id for j in jobs if j.job_id not in rows),
+                              campaign.fingerprint, out_dir) if reuse else {}
     return [
-        PlannedJob(job, rows[job.job_id]["status"] if job.job_id in rows else "pending")
-        for job in expand_jobs(campaign)
+        PlannedJob(job, rows[job.job_id]["status"] if job.job_id in rows
+                   else "reuse" if job.job_id in reused else "pending")
+        for job in jobs
     ]
 
 
@@ -154,6 +162,7 @@ def run_campaign(
     scheduler: str | None = None,
     progress: bool = True,
     cluster: Any = None,
+    reuse: Sequence[str | Path] = (),
 ) -> RunSummary:
     """Run (or resume) ``campaign`` into the store ``out_dir``; returns a :class:`RunSummary`.
 
@@ -164,7 +173,9 @@ def run_campaign(
     of a running dask scheduler (``tcp://host:8786``); without it (and without ``cluster``, a
     ``distributed`` cluster object) the dask backend starts a ``LocalCluster`` with ``n_jobs``
     single-threaded workers. Jobs already done are skipped, failed ones too unless
-    ``retry_failed``; damaged records are moved aside and rerun.
+    ``retry_failed``; damaged records are moved aside and rerun. ``reuse``: other stores whose
+    done records of this campaign's jobs (same job id, verified) are copied in instead of being
+    run, e.g. a campaign that shares some (U, I, variant) points with another.
 
     Raises :class:`ConfigError` (bad input, refused resume, unreachable scheduler),
     :class:`pantowind.errors.Interrupted` (SIGINT/SIGTERM, in the main thread) and
@@ -180,12 +191,12 @@ def run_campaign(
         raise ConfigError(f"expected -j >= 1, got {n_jobs}", key="-j")
     with StopOnSignal() as stop:
         return _run_campaign(campaign, Path(out_dir), n_jobs, retry_failed, backend, scheduler,
-                             progress, cluster, stop)
+                             progress, cluster, stop, tuple(reuse))
 
 
 def _run_campaign(campaign: Campaign, out_dir: Path, n_jobs: int | None, retry_failed: bool,
                   backend: str, scheduler: str | None, progress: bool, cluster: Any,
-                  stop: StopOnSignal) -> RunSummary:
+                  stop: StopOnSignal, reuse: tuple[str | Path, ...] = ()) -> RunSummary:
     t_start = time.perf_counter()
     jobs = expand_jobs(campaign)
     writer = StoreWriter(out_dir, campaign, critical=stop.critical)
@@ -197,6 +208,9 @@ def _run_campaign(campaign: Campaign, out_dir: Path, n_jobs: int | None, retry_f
         # speed) leaves nothing behind.
         stored = scan_records(writer.dir) if writer.dir.is_dir() else {}
         pending = _pending(jobs, stored, retry_failed)
+        reused = reusable_records(reuse, (j.job_id for j in pending), campaign.fingerprint,
+                                  writer.dir) if reuse else {}
+        pending = [j for j in pending if j.job_id not in reused]
         if backend == "local" and pending:
             # started now, so that the workers import the physics while the parent prepares
             from ._pool import LocalPool
@@ -216,8 +230,10 @@ def _run_campaign(campaign: Campaign, out_dir: Path, n_jobs: int | None, retry_f
         finally:
             prepare_s, prepare_cpu_s = time.perf_counter() - t0, time.process_time() - c0
         _open_store(writer)
+        _adopt(writer, reused)
         summary = _run(campaign, writer, jobs, retry_failed, progress, prepared, speeds,
                        _Backend(backend, n_jobs, pool, session), stop)
+        summary.reused = len(reused)
         summary.prepare_s += prepare_s
         summary.prepare_cpu_s += prepare_cpu_s
     finally:
@@ -237,6 +253,15 @@ def _open_store(writer: StoreWriter) -> None:
         writer.open()
     except OSError as exc:
         raise RunStopped(_write_failure(writer, exc, "cannot create or update the store")) from None
+
+
+def _adopt(writer: StoreWriter, records: dict[str, Path]) -> None:
+    for job_id, record in records.items():
+        try:
+            writer.adopt(record)
+        except OSError as exc:
+            raise RunStopped(_write_failure(
+                writer, exc, f"cannot copy the record of job {job_id} into")) from None
 
 
 def _write_failure(writer: StoreWriter, exc: OSError, what: str) -> str:

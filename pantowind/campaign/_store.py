@@ -295,6 +295,33 @@ def verify_job_record(path: Path, fingerprint: str | None = None) -> tuple[bool,
     return True, ""
 
 
+def reusable_records(sources: Iterable[str | Path], job_ids: Iterable[str], fingerprint: str,
+                     store_dir: Path) -> dict[str, Path]:
+    """Done records of ``job_ids`` in the other stores ``sources``: ``{job_id: record path}``,
+    each verified (checksum, and ``fingerprint``, the campaign's) before it is offered; the first
+    source that holds a job wins. A job id hashes everything that makes the job (physics, U, I,
+    realisation, seed, variant), so a record under the same id is that job's result. Raises
+    :class:`ConfigError` (key ``--reuse``) for a source that is not a campaign store or is
+    ``store_dir`` itself. Reads only."""
+    wanted = set(job_ids)
+    found: dict[str, Path] = {}
+    for source in sources:
+        src = Path(source)
+        if not (src / MANIFEST).is_file():
+            raise ConfigError("not a pantowind campaign store (no campaign.json)",
+                              file=str(src), key="--reuse")
+        if src.resolve() == store_dir.resolve():
+            raise ConfigError("is the store being run; name another store",
+                              file=str(src), key="--reuse")
+        for path in sorted((src / JOBS).glob("*.h5")):
+            if path.stem not in wanted or path.stem in found:
+                continue
+            ok, _ = verify_job_record(path, fingerprint)
+            if ok and read_record_attrs(path).get("status") == "done":
+                found[path.stem] = path
+    return found
+
+
 def _index_row(path: Path, attrs: dict[str, Any]) -> dict[str, Any]:
     st = path.stat()
     row = {k: attrs.get(k) for k in _RECORD_ATTRS}
@@ -631,6 +658,23 @@ class StoreWriter:
             "elapsed_s": float(outcome.elapsed_s),
         }
         self.rows[job.job_id] = _index_row(path, attrs)
+
+    def adopt(self, record: Path) -> None:
+        """Copy a verified record of another store (:func:`reusable_records`) into this one,
+        atomically, like a record this run wrote (OSError if the store cannot be written)."""
+        final = self.jobs_dir / record.name
+        tmp = self.jobs_dir / f".{record.stem}.{os.getpid()}.tmp"
+        with self.critical():
+            try:
+                shutil.copyfile(record, tmp)
+                _fsync_path(tmp)
+                os.replace(tmp, final)
+            except BaseException:
+                with contextlib.suppress(OSError):
+                    tmp.unlink()
+                raise
+            _fsync_path(self.jobs_dir, directory=True)
+        self.rows[record.stem] = _index_row(final, read_record_attrs(final))
 
     def write_index(self) -> None:
         with self.critical():

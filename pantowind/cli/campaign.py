@@ -39,6 +39,11 @@ def _fmt(x: float) -> str:
          "process; dask: a Dask cluster (--scheduler).",
 )
 @click.option("--scheduler", default=None, help="Dask scheduler address, e.g. tcp://host:8786.")
+@click.option(
+    "--reuse", "reuse", multiple=True, type=click.Path(file_okay=False, path_type=Path),
+    help="Another store whose done records of this campaign's jobs (same job id, verified) are "
+         "copied in instead of run; repeatable.",
+)
 @click.option("--dry-run", is_flag=True, help="List the jobs, ids, seeds and status; run nothing.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 def run_command(
@@ -48,6 +53,7 @@ def run_command(
     retry_failed: bool,
     backend: str,
     scheduler: str | None,
+    reuse: tuple[Path, ...],
     dry_run: bool,
     no_progress: bool,
 ) -> None:
@@ -63,21 +69,23 @@ def run_command(
     campaign = load_campaign(campaign_file)
     out = out_dir if out_dir is not None else Path("runs") / campaign.name
     if dry_run:
-        planned = plan(campaign, out)
+        planned = plan(campaign, out, reuse)
         click.echo(f"campaign {campaign.name}: {len(planned)} jobs, fingerprint "
                    f"{campaign.fingerprint[:16]}, store {out}")
         many = len(campaign.variant_names) > 1  # the variant column only where there are some
-        vhead = f"  {'variant':12}" if many else ""
+        width = max(len("variant"), *(len(v) for v in campaign.variant_names))
+        vhead = f"  {'variant':{width}}" if many else ""
         click.echo(f"{'job_id':16}  {'U_mps':>7}  {'I':>6}{vhead}  {'real':>5}  {'seed':>20}  "
                    "status")
         for p in planned:
             j = p.job
-            vcol = f"  {j.variant:12}" if many else ""
+            vcol = f"  {j.variant:{width}}" if many else ""
             click.echo(
                 f"{j.job_id:16}  {_fmt(j.wind_speed_mps):>7}  {_fmt(j.turbulence_intensity):>6}"
                 f"{vcol}  {j.realisation:>5}  {j.seed:>20}  {p.status}"
             )
-        counts = {s: sum(p.status == s for p in planned) for s in ("done", "failed", "pending")}
+        shown = ("done", "failed", "reuse", "pending") if reuse else ("done", "failed", "pending")
+        counts = {s: sum(p.status == s for p in planned) for s in shown}
         click.echo(", ".join(f"{v} {k}" for k, v in counts.items()))
         return
     if scheduler and backend != "dask":
@@ -91,6 +99,7 @@ def run_command(
             backend=backend,
             scheduler=scheduler,
             progress=not no_progress,
+            reuse=reuse,
         )
     except (RunStopped, Interrupted) as exc:
         stopped = getattr(exc, "summary", None)
@@ -111,7 +120,8 @@ def run_command(
         click.echo(f"job {job_id} failed: {error.splitlines()[0] if error else ''}", err=True)
     click.echo(
         f"{campaign.name}: {summary.done}/{summary.total} done, {summary.failed} failed, "
-        f"{summary.pending} pending; ran {summary.ran} job(s) in {summary.wall_s:.1f} s; "
+        f"{summary.pending} pending; ran {summary.ran} job(s) in {summary.wall_s:.1f} s"
+        + (f", reused {summary.reused} from --reuse" if summary.reused else "") + "; "
         f"store {out}"
     )
     if summary.failed:
