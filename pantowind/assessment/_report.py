@@ -186,19 +186,19 @@ def _pct(x: float) -> str:
 
 # ------------------------------------------------------------------------------------ pages
 def report_figures(store: Any, tables: CampaignTables) -> Iterator[tuple[str, Figure]]:
-    """Every page of the PDF as ``(title, figure)``, in order: cover, verdict, then (for the
-    ``default`` variant when the campaign has several) the figures, and the result tables of
-    every variant."""
+    """Every page of the PDF as ``(title, figure)``, in order: cover, verdict, the figures
+    (boxplots and exceedance with every variant side by side; densities and histories of the
+    ``default`` variant when the campaign has several), and the result tables of every variant."""
     yield _cover(store, tables)
     yield from verdict_pages(tables)
     crits = {c.statistic: c for c in criteria(tables.settings)}
     base = _default_only(tables)
     for stat, paper_fig in BOXPLOT_STATISTICS:
-        yield _boxplots(base, stat, paper_fig, crits.get(stat))
+        yield _boxplots(tables, stat, paper_fig, crits.get(stat))
     for u in _speeds(base):
         yield _densities(base, u, crits)
     yield _histories(store, base)
-    yield _exceedance(base)
+    yield _exceedance(tables)
     yield from _table_pages(tables)
 
 
@@ -485,8 +485,10 @@ def _boxplots(
     pantographs = _pantographs(tables) or [0]
     intensities = _intensities(tables)
     done = _done(tables)
+    variants = _variants(tables)
+    groups = [(v, p) for v in variants for p in pantographs]
     step = min(np.diff(intensities)) if len(intensities) > 1 else 0.04
-    width = 100 * 0.7 * step / len(pantographs)
+    width = 100 * 0.7 * step / len(groups)
     reference = None
     if stat == "mean_N" and tables.train_speed_mps:
         reference = tables.settings.mean_target_N(3.6 * tables.train_speed_mps)
@@ -494,16 +496,18 @@ def _boxplots(
         at_u = done[done["wind_speed_mps"] == u]
         if at_u.empty:
             _no_data(ax)
-        for k, p in enumerate(pantographs):
+        for k, (variant, p) in enumerate(groups):
             data, pos = [], []
+            mine = at_u["pantograph"] == p
+            if len(variants) > 1:
+                mine &= at_u["variant"].astype(str) == variant
             for i in intensities:
-                v = at_u.loc[
-                    (at_u["turbulence_intensity"] == i) & (at_u["pantograph"] == p), stat
-                ].to_numpy(dtype=float)
+                v = at_u.loc[mine & (at_u["turbulence_intensity"] == i), stat].to_numpy(
+                    dtype=float)
                 v = v[np.isfinite(v)]
                 if v.size:
                     data.append(v)
-                    pos.append(100 * i + (k - (len(pantographs) - 1) / 2) * width)
+                    pos.append(100 * i + (k - (len(groups) - 1) / 2) * width)
             if data:
                 bp = ax.boxplot(
                     data, positions=pos, widths=0.9 * width, manage_ticks=False, patch_artist=True
@@ -512,8 +516,9 @@ def _boxplots(
                 for box in bp["boxes"]:
                     box.set_facecolor(color)
                     box.set_alpha(0.5)
-                if len(pantographs) > 1:
-                    bp["boxes"][0].set_label(f"pantograph {p}")
+                if len(groups) > 1:
+                    bp["boxes"][0].set_label(_group_label(variant, p, len(variants) > 1,
+                                                          len(pantographs) > 1))
         _limit_line(ax, crit)
         if reference is not None:
             ax.axhline(
@@ -528,6 +533,12 @@ def _boxplots(
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8, loc="best")
     return title, fig
+
+
+def _group_label(variant: str, pantograph: Any, by_variant: bool, by_pantograph: bool) -> str:
+    parts = ([str(variant)] if by_variant else []) + (
+        [f"pantograph {pantograph}"] if by_pantograph else [])
+    return ", ".join(parts)
 
 
 def _densities(tables: CampaignTables, u: float, crits: dict) -> tuple[str, Figure]:
@@ -624,14 +635,19 @@ def _exceedance(tables: CampaignTables) -> tuple[str, Figure]:
     s = tables.settings
     summary = tables.summary
     multi = len(_pantographs(tables)) > 1
+    variants = _variants(tables)
     axes = fig.subplots(2, 2).ravel()
     for ax, crit in zip(axes, criteria(s), strict=True):
         rows = summary[(summary["statistic"] == crit.statistic) & (summary["n"] > 0)]
-        for k, ((u, p), g) in enumerate(rows.groupby(["wind_speed_mps", "pantograph"], sort=True)):
+        keys = ["wind_speed_mps", "variant", "pantograph"]
+        for k, ((u, v, p), g) in enumerate(rows.groupby(keys, sort=False, dropna=False)):
             g = g.sort_values("turbulence_intensity")
             x = 100 * g["turbulence_intensity"].to_numpy(dtype=float)
-            name = f"U = {u:g} m/s" + (f", pantograph {p}" if multi else "")
-            ax.plot(x, 100 * g["exceedance_probability"], "o-", color=f"C{k}", label=name)
+            label = _group_label(v, p, len(variants) > 1, multi)
+            name = f"U = {u:g} m/s" + (f", {label}" if label else "")
+            style = ("o-", "s--", "^:", "d-.")[variants.index(str(v)) % 4 if str(v) in variants
+                                               else 0]
+            ax.plot(x, 100 * g["exceedance_probability"], style, color=f"C{k}", label=name)
             ax.fill_between(
                 x, 100 * g["ci_low"], 100 * g["ci_high"], color=f"C{k}", alpha=0.2, lw=0
             )

@@ -101,3 +101,38 @@ def test_verdict_settings_enter_the_fingerprint_only_when_set():
     assert base["stat_max_limit_N"] == 350.0 and base["__type__"] == "AssessmentSettings"
     set_ = fingerprint_form(AssessmentSettings(verdict_allowed_share=0.1))
     assert set_["verdict_allowed_share"] == 0.1 and "verdict_confidence_level" not in set_
+
+
+def test_boxplot_and_exceedance_pages_show_every_variant():
+    """The boxplot page draws one box per (I, variant) from that variant's own jobs (quartiles
+    checked against numpy), and the exceedance page one line per (U, variant)."""
+    from pantowind.assessment import collect
+    from pantowind.assessment._report import _boxplots, _exceedance
+
+    store = make_store(speeds=(30.0,), intensities=(0.15, 0.25), n_realisations=12, seed=5)
+    jobs = store.jobs_df
+    twin = jobs.assign(job_id=jobs.job_id + "-wide", variant="wide")
+    store.jobs_df = pd.concat([jobs.assign(variant="default"), twin], ignore_index=True)
+    for jid in jobs.job_id:
+        r = store.results[jid]
+        mean = r.contact_force.mean(axis=1, keepdims=True)
+        store.results[jid + "-wide"] = dataclasses.replace(
+            r, contact_force=mean + 2.0 * (r.contact_force - mean))
+    tables = collect(store)
+    _, fig = _boxplots(tables, "std_N", None, None)
+    ax = fig.axes[0]
+    assert [t.get_text() for t in ax.get_legend().get_texts()] == ["default", "wide"]
+    boxes = list(ax.patches)
+    assert len(boxes) == 4  # per variant, one box per intensity
+    for k, variant in enumerate(("default", "wide")):
+        for n, i in enumerate((0.15, 0.25)):
+            v = tables.jobs[(tables.jobs.variant == variant)
+                            & (tables.jobs.turbulence_intensity == i)].std_N
+            y = boxes[2 * k + n].get_path().vertices[:, 1]
+            q1, q3 = np.percentile(v, [25, 75])
+            assert min(y) == pytest.approx(q1) and max(y) == pytest.approx(q3)
+    wide = tables.jobs[tables.jobs.variant == "wide"].std_N.median()
+    assert wide > 1.5 * tables.jobs[tables.jobs.variant == "default"].std_N.median()
+    _, fig = _exceedance(tables)
+    labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
+    assert labels == ["U = 30 m/s, default", "U = 30 m/s, wide"]
