@@ -10,7 +10,13 @@ Markdown tables for docs/case-study.md:
    number of jobs beyond each limit with the report's 95 % interval of that share, and the paper's
    figure for the same cell (Sec. 5.2, Figs. 17-22);
 2. each of the paper's findings and, per reading, whether it is reproduced, with the numbers that
-   decide it.
+   decide it;
+3. at 30 m/s and 25 % (the attribution point), per reading: the mean and the spread over the
+   realisations of each statistic, against the 75 N std that both of the paper's findings there
+   need (6 std > 450 N with a mean of about 225 N).
+
+The same tables work for any store of campaigns with a ``variant`` axis at those points (the
+attribution campaign, chengdu-chongqing-crosswind-attribution.toml, fills table 3 alone).
 
 The paper's figures are transcribed from ../shared/seed/crosswind-paper.txt (Sec. 5.2 and 5.3).
 """
@@ -135,6 +141,27 @@ def findings(jobs: pd.DataFrame, summary: pd.DataFrame) -> list[str]:
     return out
 
 
+def point_table(jobs: pd.DataFrame, u: float = 30.0, i: float = 0.25) -> list[str]:
+    at = jobs[(jobs.wind_speed_mps == u) & (jobs.turbulence_intensity == i)]
+    out = [f"U = {u:g} m/s, I = {100 * i:.0f} %: mean +- standard deviation over the realisations "
+           "(min-max)",
+           "",
+           "| reading | jobs | mean [N] | std [N] | stat. max [N] | stat. min [N] "
+           "| actual min [N] | contact loss [%] | head uplift [m] | std >= 75 N |",
+           "|---|---|---|---|---|---|---|---|---|---|"]
+
+    def cell(v: pd.Series, digits: int) -> str:
+        return (f"{v.mean():.{digits}f} +- {v.std(ddof=1) if len(v) > 1 else 0.0:.{digits}f} "
+                f"({v.min():.{digits}f}-{v.max():.{digits}f})")
+
+    for v, g in sorted(at.groupby("variant"), key=lambda kv: (kv[0] != "default", kv[0])):
+        out.append(f"| {v} | {len(g)} | {cell(g.mean_N, 1)} | {cell(g.std_N, 1)} "
+                   f"| {cell(g.stat_max_N, 0)} | {cell(g.stat_min_N, 0)} "
+                   f"| {cell(g.actual_min_N, 0)} | {cell(g.contact_loss_pct, 3)} "
+                   f"| {cell(g.max_head_uplift_m, 3)} | {(g.std_N >= 75).sum()}/{len(g)} |")
+    return out
+
+
 def main() -> None:
     if len(sys.argv) != 3:
         sys.exit(__doc__)
@@ -144,6 +171,8 @@ def main() -> None:
     print("\n".join(cell_table(jobs, summary)))
     print()
     print("\n".join(findings(jobs, summary)))
+    print()
+    print("\n".join(point_table(jobs)))
 
 
 if __name__ == "__main__":
