@@ -229,10 +229,11 @@ def verdict_pages(tables: CampaignTables) -> Iterator[tuple[str, Figure]]:
     s = tables.settings
     crits = criteria(s)
     summary = tables.summary
-    rows, colours = [], []
+    blocks: list[tuple[list[list[str]], list[list[str]]]] = []  # one per (U, I, pantograph)
     keys = ["wind_speed_mps", "turbulence_intensity", "pantograph"]
     multi_p = len(_pantographs(tables)) > 1
     for (u, i, p), g in summary[summary["limit"].notna()].groupby(keys, sort=True, dropna=False):
+        rows, colours = [], []
         for variant in dict.fromkeys(g["variant"]):
             by = g[g["variant"] == variant].set_index("statistic")
             row = [f"{u:g}", f"{100 * i:g}", str(variant)]
@@ -259,12 +260,14 @@ def verdict_pages(tables: CampaignTables) -> Iterator[tuple[str, Figure]]:
         colours.append(["#f5f5f5"] * len(lead) + [
             "#e3f2fd" if str(x).startswith("robust") else "#fce4ec" if
             str(x).startswith("depends") else "white" for x in rob])
+        blocks.append((rows, colours))
     header = ["U [m/s]", "I [%]", "variant"] + (["panto"] if multi_p else [])
     header += [f"{_SHORT[c.statistic]} {c.violation_text}" for c in crits]
     n_lead = len(header) - len(crits)
     widths = [0.06, 0.05, 0.12] + ([0.05] if multi_p else []) + [
         (0.96 - 0.23 - (0.05 if multi_p else 0)) / len(crits)] * len(crits)
-    n_pages = max(1, -(-len(rows) // VERDICT_ROWS_PER_PAGE))
+    pages = _pack_blocks(blocks, VERDICT_ROWS_PER_PAGE)
+    n_pages = len(pages)
     from ._verdict import realisations_to_accept
 
     n_accept = realisations_to_accept(s.verdict_allowed_share, s.verdict_confidence_level)
@@ -284,14 +287,16 @@ def verdict_pages(tables: CampaignTables) -> Iterator[tuple[str, Figure]]:
         fig = _figure(title + ": acceptable / not acceptable / undecided, and on what it rests")
         ax = fig.add_axes((0.02, 0.16, 0.96, 0.74))
         ax.axis("off")
-        chunk = rows[k * VERDICT_ROWS_PER_PAGE : (k + 1) * VERDICT_ROWS_PER_PAGE]
-        cchunk = colours[k * VERDICT_ROWS_PER_PAGE : (k + 1) * VERDICT_ROWS_PER_PAGE]
+        chunk, cchunk = pages[k]
         if chunk:
+            # the table fills a fixed share of the axes per row, so a full page ends above the
+            # rule text below it
+            height = (len(chunk) + 1) / (max(VERDICT_ROWS_PER_PAGE, len(chunk)) + 1)
             t = ax.table(cellText=chunk, colLabels=header, colWidths=widths,
-                         cellColours=cchunk, loc="upper center", cellLoc="center")
+                         cellColours=cchunk, bbox=(0.0, 1.0 - height, 1.0, height),
+                         cellLoc="center")
             t.auto_set_font_size(False)
             t.set_fontsize(7)
-            t.scale(1.0, 2.0)
             for (r, c), cell in t.get_celld().items():
                 if r > 0 and c < n_lead:
                     cell.set_text_props(fontsize=7)
@@ -299,6 +304,18 @@ def verdict_pages(tables: CampaignTables) -> Iterator[tuple[str, Figure]]:
             _no_data(ax, "no criteria")
         fig.text(0.03, 0.13, textwrap.fill(rule, 165), va="top", ha="left", fontsize=8)
         yield title, fig
+
+
+def _pack_blocks(blocks: list[tuple[list, list]], per_page: int) -> list[tuple[list, list]]:
+    """Rows (and their colours) of whole blocks per page, at most ``per_page`` rows a page unless
+    one block alone is longer; at least one (empty) page."""
+    pages: list[tuple[list, list]] = [([], [])]
+    for rows, colours in blocks:
+        if pages[-1][0] and len(pages[-1][0]) + len(rows) > per_page:
+            pages.append(([], []))
+        pages[-1][0].extend(rows)
+        pages[-1][1].extend(colours)
+    return pages
 
 
 def _uplift_reference_text(s: AssessmentSettings) -> str:

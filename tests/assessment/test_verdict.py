@@ -136,3 +136,40 @@ def test_boxplot_and_exceedance_pages_show_every_variant():
     _, fig = _exceedance(tables)
     labels = [t.get_text() for t in fig.axes[0].get_legend().get_texts()]
     assert labels == ["U = 30 m/s, default", "U = 30 m/s, wide"]
+
+
+def test_verdict_pages_keep_blocks_whole_and_end_above_the_rule_text():
+    """A (U, I) block (its variants and the 'every variant' row) never splits across pages, no
+    page holds more than VERDICT_ROWS_PER_PAGE rows, and every table ends above the rule text."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from pantowind.assessment import collect
+    from pantowind.assessment._report import VERDICT_ROWS_PER_PAGE, verdict_pages
+
+    store = make_store(speeds=(20.0, 30.0), intensities=(0.09, 0.13, 0.17, 0.21, 0.25),
+                       n_realisations=3, seed=7)
+    jobs = store.jobs_df
+    twin = jobs.assign(job_id=jobs.job_id + "-b", variant="b")
+    store.jobs_df = pd.concat([jobs.assign(variant="default"), twin], ignore_index=True)
+    for jid in jobs.job_id:
+        store.results[jid + "-b"] = store.results[jid]
+    pages = list(verdict_pages(collect(store)))
+    assert len(pages) == 2  # 10 blocks of 3 rows, 6 blocks a page
+    seen = []
+    for _, fig in pages:
+        FigureCanvasAgg(fig).draw()
+        table = fig.axes[0].tables[0]
+        texts = [[cell.get_text().get_text() for (r, c), cell in sorted(table.get_celld().items())
+                  if r == row and c == 2] for row in range(1, 1 + VERDICT_ROWS_PER_PAGE)]
+        variants = [t[0] for t in texts if t]
+        assert len(variants) <= VERDICT_ROWS_PER_PAGE and len(variants) % 3 == 0
+        assert variants[2::3] == ["every variant"] * (len(variants) // 3)
+        seen += variants
+        renderer = fig.canvas.get_renderer()
+        table_bottom = fig.transFigure.inverted().transform(
+            table.get_window_extent(renderer).get_points())[0, 1]
+        rule = fig.texts[-1]
+        rule_top = fig.transFigure.inverted().transform(
+            rule.get_window_extent(renderer).get_points())[1, 1]
+        assert table_bottom > rule_top
+    assert seen.count("every variant") == 10
