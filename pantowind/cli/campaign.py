@@ -144,16 +144,17 @@ def status_command(store_dir: Path) -> None:
                f"pantowind {store.package_version}")
     if many:
         click.echo(f"variants: {', '.join(store.variant_names)}")
-    vhead = f"  {'variant':12}" if many else ""
+    width = max(len("variant"), *(len(v) for v in store.variant_names))
+    vhead = f"  {'variant':{width}}" if many else ""
     click.echo(f"{'U_mps':>7}  {'I':>6}{vhead}  {'done':>5}  {'failed':>6}  {'pending':>7}  "
                f"{'total':>5}")
     for row in table.itertuples(index=False):
-        vcol = f"  {row.variant:12}" if many else ""
+        vcol = f"  {row.variant:{width}}" if many else ""
         click.echo(
             f"{_fmt(row.wind_speed_mps):>7}  {_fmt(row.turbulence_intensity):>6}{vcol}"
             f"  {row.done:>5}  {row.failed:>6}  {row.missing:>7}  {row.total:>5}"
         )
-    vpad = f"  {'':12}" if many else ""
+    vpad = f"  {'':{width}}" if many else ""
     click.echo(
         f"{'all':>7}  {'':>6}{vpad}  {table['done'].sum():>5}  {table['failed'].sum():>6}"
         f"  {table['missing'].sum():>7}  {table['total'].sum():>5}"
