@@ -430,20 +430,28 @@ def read_manifest(store_dir: Path) -> dict[str, Any] | None:
     return manifest
 
 
-def _atomic_write_text(path: Path, text: str) -> None:
+def _write_atomically(path: Path, fill: Callable[[Path], None]) -> None:
+    """``fill(tmp)`` writes a temporary file beside ``path``; it is fsynced and renamed over
+    ``path`` (removed on any error), then the directory is fsynced."""
     tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
-        with tmp.open("w", encoding="utf-8") as fh:
-            fh.write(text)
-            _crash_point("manifest-write")
-            fh.flush()
-            os.fsync(fh.fileno())
+        fill(tmp)
+        _fsync_path(tmp)
         os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):
             tmp.unlink()
         raise
     _fsync_path(path.parent, directory=True)
+
+
+def _atomic_write_text(path: Path, text: str) -> None:
+    def fill(tmp: Path) -> None:
+        with tmp.open("w", encoding="utf-8") as fh:
+            fh.write(text)
+            _crash_point("manifest-write")
+
+    _write_atomically(path, fill)
 
 
 def write_manifest(store_dir: Path, campaign: Campaign, previous: dict[str, Any] | None) -> None:
@@ -663,17 +671,8 @@ class StoreWriter:
         """Copy a verified record of another store (:func:`reusable_records`) into this one,
         atomically, like a record this run wrote (OSError if the store cannot be written)."""
         final = self.jobs_dir / record.name
-        tmp = self.jobs_dir / f".{record.stem}.{os.getpid()}.tmp"
         with self.critical():
-            try:
-                shutil.copyfile(record, tmp)
-                _fsync_path(tmp)
-                os.replace(tmp, final)
-            except BaseException:
-                with contextlib.suppress(OSError):
-                    tmp.unlink()
-                raise
-            _fsync_path(self.jobs_dir, directory=True)
+            _write_atomically(final, lambda tmp: shutil.copyfile(record, tmp))
         self.rows[record.stem] = _index_row(final, read_record_attrs(final))
 
     def write_index(self) -> None:

@@ -39,6 +39,19 @@ def test_bounds_invert_the_binomial_tails(k, n):
         assert stats.binom.cdf(k, n, high) == pytest.approx(0.05, rel=1e-7)
 
 
+def add_variant(store, name: str, spread: float = 1.0) -> None:
+    """Give the synthetic ``store`` a second variant ``name``: a copy of every job whose contact
+    force deviates from its mean ``spread`` times as much (the file's jobs become ``default``)."""
+    jobs = store.jobs_df
+    twin = jobs.assign(job_id=jobs.job_id + f"-{name}", variant=name)
+    store.jobs_df = pd.concat([jobs.assign(variant="default"), twin], ignore_index=True)
+    for jid in jobs.job_id:
+        r = store.results[jid]
+        mean = r.contact_force.mean(axis=1, keepdims=True)
+        store.results[jid + f"-{name}"] = dataclasses.replace(
+            r, contact_force=mean + spread * (r.contact_force - mean))
+
+
 def test_rule():
     assert realisations_to_accept(0.05, 0.95) == 59  # 0.95^59 = 0.0485 <= 0.05 < 0.95^58
     assert 0.95**59 <= 0.05 < 0.95**58
@@ -62,14 +75,7 @@ def test_summary_verdict_columns_per_variant():
     """Two variants of the same synthetic store, the second with a doubled force spread: its
     stat max exceeds the limit far more often, so the verdicts differ and robustness names it."""
     store = make_store(speeds=(30.0,), intensities=(0.25,), n_realisations=30, seed=3)
-    jobs = store.jobs_df
-    twin = jobs.assign(job_id=jobs.job_id + "-wide", variant="wide")
-    store.jobs_df = pd.concat([jobs.assign(variant="default"), twin], ignore_index=True)
-    for jid in jobs.job_id:
-        r = store.results[jid]
-        mean = r.contact_force.mean(axis=1, keepdims=True)
-        store.results[jid + "-wide"] = dataclasses.replace(
-            r, contact_force=mean + 2.0 * (r.contact_force - mean))
+    add_variant(store, "wide", spread=2.0)
     settings = AssessmentSettings(stat_max_limit_N=600.0)
     _, summary = campaign_tables(store, settings)
     assert list(summary.columns[-len(VERDICT_COLUMNS):]) == list(VERDICT_COLUMNS)
@@ -110,14 +116,7 @@ def test_boxplot_and_exceedance_pages_show_every_variant():
     from pantowind.assessment._report import _boxplots, _exceedance
 
     store = make_store(speeds=(30.0,), intensities=(0.15, 0.25), n_realisations=12, seed=5)
-    jobs = store.jobs_df
-    twin = jobs.assign(job_id=jobs.job_id + "-wide", variant="wide")
-    store.jobs_df = pd.concat([jobs.assign(variant="default"), twin], ignore_index=True)
-    for jid in jobs.job_id:
-        r = store.results[jid]
-        mean = r.contact_force.mean(axis=1, keepdims=True)
-        store.results[jid + "-wide"] = dataclasses.replace(
-            r, contact_force=mean + 2.0 * (r.contact_force - mean))
+    add_variant(store, "wide", spread=2.0)
     tables = collect(store)
     _, fig = _boxplots(tables, "std_N", None, None)
     ax = fig.axes[0]
@@ -148,11 +147,7 @@ def test_verdict_pages_keep_blocks_whole_and_end_above_the_rule_text():
 
     store = make_store(speeds=(20.0, 30.0), intensities=(0.09, 0.13, 0.17, 0.21, 0.25),
                        n_realisations=3, seed=7)
-    jobs = store.jobs_df
-    twin = jobs.assign(job_id=jobs.job_id + "-b", variant="b")
-    store.jobs_df = pd.concat([jobs.assign(variant="default"), twin], ignore_index=True)
-    for jid in jobs.job_id:
-        store.results[jid + "-b"] = store.results[jid]
+    add_variant(store, "b")
     pages = list(verdict_pages(collect(store)))
     assert len(pages) == 2  # 10 blocks of 3 rows, 6 blocks a page
     seen = []
