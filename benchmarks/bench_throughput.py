@@ -33,9 +33,7 @@ from pathlib import Path
 
 import numpy as np
 from _git_baseline import package_from_git
-from numba import njit
-
-from pantowind.numerics import UINDEX as U
+from batch_kernels import mass_stiffness_many, skyline_solve_cols
 
 ROOT = Path(__file__).resolve().parents[1]
 CASE = "pantowind/data/validation/chengdu-chongqing-case.toml"
@@ -54,41 +52,6 @@ def import_tree(rev: str | None):
                     ignore=shutil.ignore_patterns("__pycache__"))
     sys.path.insert(0, str(folder))
     return importlib.import_module("pantowind_this")
-
-
-@njit(cache=False, error_model="numpy")
-def skyline_solve_many(first, ptr, vals, x):
-    """Experiment of this benchmark (not used by the package): ``A^-1 X`` in place for ``x``
-    (n, k) C-contiguous (k right-hand sides side by side), with
-    the factor of :func:`skyline_factor`. Each entry of the factor is read once for all k
-    columns. Every column receives its terms in the order of :func:`skyline_solve` (forward:
-    columns ascending; backward: rows descending), so each column is bitwise its single solve."""
-    n = first.shape[0]
-    m = x.shape[1]
-    acc = np.empty(m)
-    for i in range(n):
-        f = first[U(i)]
-        pi = ptr[U(i)] - f
-        for c in range(m):
-            acc[U(c)] = x[U(i), U(c)]
-        for k in range(f, i):
-            lik = vals[U(pi + k)]
-            for c in range(m):
-                acc[U(c)] -= lik * x[U(k), U(c)]
-        d = vals[U(pi + i)]
-        for c in range(m):
-            x[U(i), U(c)] = acc[U(c)] / d
-    for i in range(n - 1, -1, -1):
-        f = first[U(i)]
-        pi = ptr[U(i)] - f
-        d = vals[U(pi + i)]
-        for c in range(m):
-            acc[U(c)] = x[U(i), U(c)] / d
-            x[U(i), U(c)] = acc[U(c)]
-        for k in range(i - 1, f - 1, -1):
-            lik = vals[U(pi + k)]
-            for c in range(m):
-                x[U(k), U(c)] -= lik * acc[U(c)]
 
 
 class Job:
@@ -122,9 +85,10 @@ class Job:
                                  loads=loads, initial=self.initial)
 
 
-def floor_ms(job: Job, calls: int = 200) -> tuple[float, float]:
+def floor_ms(job: Job, calls: int = 200) -> tuple[float, float, dict]:
     """CPU ms of one internal-force evaluation and one skyline solve of the constant matrix
-    (medians of ``calls`` timed calls each)."""
+    (medians of ``calls`` timed calls each), and the batch kernels' speed-ups
+    (:func:`batch_kernels`)."""
     linalg = importlib.import_module("pantowind.dynamics._linalg")
     system_mod = importlib.import_module("pantowind.dynamics._system")
     model, sim = job.prep.model, job.sim
@@ -146,23 +110,99 @@ def floor_ms(job: Job, calls: int = 200) -> tuple[float, float]:
         return 1e3 * float(np.median(ts))
 
     fint, solve = median(lambda: model.internal_force(q, f)), median(lambda: solver.solve(b))
-    # the batch route's solve: k right-hand sides in one pass over the factor (each column
-    # bitwise its single solve; checked here)
-    bk = np.repeat(b[:, None], 3, axis=1) * np.array([1.0, -2.0, 0.5])
-    xk = bk.copy()
-    skyline_solve_many(solver.first, solver.ptr, solver.vals, xk)
-    assert all(np.array_equal(xk[:, j], solver.solve(np.ascontiguousarray(bk[:, j])))
-               for j in range(3))
+    return fint, solve, batch_kernels(system, solver, b, median)
+
+
+def batch_kernels(system, solver, b, median) -> dict[str, dict[int, float]]:
+    """The lock-step route's two shared-read kernels (``batch_kernels.py``) for K = 1, 2, 4, 8
+    columns against K single calls of the package's kernels, warm (repeated calls) and cold
+    (32 MB read between calls, as in a time step where the other kernels evict the factor);
+    checks that each column is bitwise its single call. Returns the speed-ups per column
+    ``{"solve": {K: x}, "products": {K: x}}`` against the cold single call."""
+    big = np.ones(4_000_000)
+
+    def cold(fn):
+        ts = []
+        for _ in range(40):
+            big.sum()
+            t0 = time.process_time()
+            fn()
+            ts.append(time.process_time() - t0)
+        return 1e3 * float(np.median(ts))
+
+    # the package's residual kernel on random vectors: its scratch then holds the work vectors
+    # (xa, xv) and their block products, the reference of the bitwise check
+    op, nm, residual = system.residual, system.nm, importlib.import_module(
+        "pantowind.dynamics._residual")
+    rng = np.random.default_rng(1)
+    nf, nd = b.size, system.model.n_dof
+    residual.residual_split(*op.split_arrays, *rng.standard_normal((3, nf)), nm.a0, nm.a1,
+                            system.ra, system.rb, nm.opa, nm.alpha, *rng.standard_normal((2, nd)),
+                            np.zeros(nf), np.empty(nf))
+    xa, xv, prod1 = (a.copy() for a in op.split_arrays[5:8])
+    args = (op.block_ptr, op.block_col, op.m_blocks, op.k_blocks)
+    single = {"solve": (median(lambda: solver.solve(b)), cold(lambda: solver.solve(b)))}
+    out = {"solve": {}, "products": {}}
     for k in (1, 2, 4, 8):
-        bk = np.repeat(b[:, None], k, axis=1)
-        t = median(lambda bk=bk: skyline_solve_many(solver.first, solver.ptr,
-                                                         solver.vals, bk.copy()), calls // 4)
-        print(f"  skyline solve of {k} right-hand sides at once: {t:.3f} ms = {t / k:.3f} ms per "
-              f"right-hand side ({solve * k / t:.2f}x against {k} single solves)")
-    return fint, solve
+        bk = rng.standard_normal((b.size, k))
+        xk = bk.copy()
+        skyline_solve_cols(solver.first, solver.ptr, solver.vals, xk)
+        same = all(np.array_equal(xk[:, j], solver.solve(np.ascontiguousarray(bk[:, j])))
+                   for j in range(k))
+        warm = median(lambda bk=bk: skyline_solve_cols(solver.first, solver.ptr, solver.vals,
+                                                       bk.copy()), 50)
+        cl = cold(lambda bk=bk: skyline_solve_cols(solver.first, solver.ptr, solver.vals,
+                                                   bk.copy()))
+        out["solve"][k] = single["solve"][1] * k / cl
+        print(f"  skyline solve, {k} columns: {warm / k:.3f} ms per column warm, {cl / k:.3f} "
+              f"cold = {out['solve'][k]:.2f}x the cold single solve "
+              f"({single['solve'][1]:.3f} ms; warm {single['solve'][0]:.3f}); bitwise {same}")
+        xak, xvk = np.repeat(xa[:, None], k, 1), np.repeat(xv[:, None], k, 1)
+        pk, acck = np.empty_like(xak), np.empty((3, k))
+        mass_stiffness_many(*args, xak, xvk, pk, acck)
+        same = bool(np.all(pk == prod1[:, None]))
+        warm = median(lambda a=xak, v=xvk, p=pk, c=acck: mass_stiffness_many(*args, a, v, p, c),
+                      50)
+        cl = cold(lambda a=xak, v=xvk, p=pk, c=acck: mass_stiffness_many(*args, a, v, p, c))
+        if k == 1:
+            single["products"] = (warm, cl)
+        out["products"][k] = single["products"][1] * k / cl
+        print(f"  M, K0 block products, {k} columns: {warm / k:.3f} ms per column warm, "
+              f"{cl / k:.3f} cold = {out['products'][k]:.2f}x one column cold; bitwise "
+              f"the package's {same}")
+    return out
 
 
-def split(job: Job) -> None:
+#: The parts of a step that K realisations in lock-step could share (one read of the matrix or
+#: one pass of Python for all K): everything else is per member.
+SHARED_PARTS = ("global solves + pantographs", "residual kernel (M, K0 products)",
+                "tangent refreshes", "rest (Python per iteration, copies)")
+
+
+def lockstep_bounds(parts_ms: dict[str, float], total: float,
+                    measured: dict[str, dict[int, float]] | None) -> None:
+    """Upper bounds on the lock-step route's throughput ratio for K = 1, 2, 4, 8 from the split
+    of one step (``parts_ms`` CPU ms per step, ``total`` the step): ideal (every shared part
+    costs 1/K per member) and with the measured per-column speed-ups of the batch kernels for
+    the solves and the residual products (refreshes and Python still at 1/K)."""
+    shared = {k: parts_ms.get(k, 0.0) for k in SHARED_PARTS}
+    own = total - sum(shared.values())
+    print(f"\nlock-step bound: shared parts {sum(shared.values()):.2f} of {total:.2f} ms per step "
+          f"({', '.join(f'{k} {v:.2f}' for k, v in shared.items())}); per member {own:.2f} ms")
+    for k in (1, 2, 4, 8):
+        ideal = total / (own + sum(shared.values()) / k)
+        line = f"  K = {k}: ideal <= {ideal:.2f}x"
+        if measured is not None:
+            t = own + shared[SHARED_PARTS[2]] / k + shared[SHARED_PARTS[3]] / k \
+                + shared[SHARED_PARTS[0]] / measured["solve"][k] \
+                + shared[SHARED_PARTS[1]] / measured["products"][k]
+            line += f"; with the measured batch kernels <= {total / t:.2f}x"
+        print(line)
+    print(f"  K -> infinity: ideal <= {total / own:.2f}x")
+
+
+
+def split(job: Job, measured: dict | None = None) -> None:
     """One run of this tree with the parts of a step timed (CPU ms per step): the Stepper's own
     timers, plus the residual kernel, window selection, pantograph wind, predictor and recording
     (wrapped here; the wrappers add ~1 us per call)."""
@@ -216,6 +256,9 @@ def split(job: Job) -> None:
     rest = total - sum(1e3 * v / n for v in parts.values())
     print(f"  {'rest (Python per iteration, copies)':38s} {rest:6.2f} ms  "
           f"{100 * rest / total:5.1f} %")
+    parts_ms = {k: 1e3 * v / n for k, v in parts.items()}
+    parts_ms["rest (Python per iteration, copies)"] = rest
+    lockstep_bounds(parts_ms, total, measured)
 
 
 def factor_ms(job: Job, trees: dict) -> None:
@@ -269,7 +312,7 @@ def main() -> None:
         trees[f"baseline {args.baseline}"] = import_tree(args.baseline)
     h = job.sim.time_step
     print("floor parts (CPU ms, median of 200 calls):")
-    fint, solve = floor_ms(job)
+    fint, solve, measured = floor_ms(job)
     floor = fint + solve
     print(f"floor: internal force {fint:.3f} ms + skyline solve {solve:.3f} ms = {floor:.3f} "
           f"CPU ms per step = {h / (1e-3 * floor):.2f} simulated s per CPU s")
@@ -297,7 +340,7 @@ def main() -> None:
               f"{h / (1e-3 * m):.3f} simulated s per CPU s; fraction of the floor "
               f"{floor / m:.2f}; CPU s per simulated s {1e-3 * m / h:.2f}")
     if args.split:
-        split(job)
+        split(job, measured)
     if len(trees) == 2:
         base = next(k for k in trees if k != "this tree")
         pairs = [b / a for a, b in zip(ms["this tree"], ms[base], strict=True)]

@@ -9,7 +9,8 @@ pantographs) is at most the tolerance:
   iterate; the catenary part by the block kernels of ``_residual.py``, after a global correction
   with the constant matrix S by the exact increment that reads M only;
 * local correction (``_local.py``): on a window around the pantographs (or a hot cell) while the
-  residual outside it is within the tolerance;
+  residual outside it is within the tolerance, and while the local corrections do not make the
+  residual grow (``LOCAL_GROWTH``; else the step goes on with global corrections);
 * global correction: ``-S^-1 r`` with the factor of the set-up (``_system.py``), or of the
   refreshed tangent (``_refresh.py``); the pantographs with their own small inverses;
 * after ``max_iterations`` (or a residual growing 1000-fold) the effective matrix is
@@ -33,7 +34,7 @@ from ._contact import Contact
 from ._local import LocalPhase, supports_local_phase
 from ._pantographs import PantographSet
 from ._refresh import TangentRefresh
-from ._settings import REFRESH_MAX_STEPS, REFRESH_MIN_STEPS, SimulationSettings
+from ._settings import LOCAL_GROWTH, REFRESH_MAX_STEPS, REFRESH_MIN_STEPS, SimulationSettings
 from ._step import newmark_predict, newmark_update, newmark_velocity
 from ._system import System
 
@@ -104,7 +105,7 @@ class Stepper:
         self.w_p = np.zeros(pantographs.n_p)
         self.f_air = np.zeros(pantographs.n_p)
         self.iterations_total = self.iterations_max = 0
-        self.refactorisations = self.refreshes = 0
+        self.refactorisations = self.refreshes = self.local_abandoned = 0
         self.t_fint = self.t_solve = self.t_contact = self.t_local = self.t_refresh = 0.0
 
     # ------------------------------------------------------------------ forces and residual
@@ -204,6 +205,8 @@ class Stepper:
         evaluated = False  # True when a local correction has already updated the residual
         window = None  # window of the last local correction
         outside_ok = False  # whether the residual outside it is known to be within tol
+        local_best = math.inf  # smallest residual after a local correction since a global one
+        local_on = self.local is not None
         while True:
             if not evaluated:
                 window, outside_ok = None, False
@@ -225,16 +228,22 @@ class Stepper:
                 refactored = True
                 max_it = it + self.max_iterations
             w = None
-            if self.local is not None and not refactored:
+            if local_on and not refactored:
                 w = self.local.select(self.x_p, self.r, tol, it > 0, window, outside_ok, t)
             if w is not None:
                 rmax, rpmax, outside_ok = self.local_correction(w, window, t, rpmax)
                 window = w if w.cell is None else None
                 evaluated = True
+                r_local = max(rmax, rpmax)
+                if r_local > LOCAL_GROWTH * local_best:
+                    local_on = False  # diverging on the window: global corrections from here
+                    self.local_abandoned += 1
+                local_best = min(local_best, r_local)
             else:
                 self.global_correction()
                 n_global += 1
                 evaluated = False
+                local_best = math.inf
             it += 1
         self.iterations_total += it
         self.iterations_max = max(self.iterations_max, it)
@@ -308,6 +317,7 @@ class Stepper:
             "local_iterations_total": int(local.iterations) if local is not None else 0,
             "local_window_setups": int(local.setups + local.hot_setups) if local else 0,
             "hot_cell_iterations": int(local.cell_iterations) if local is not None else 0,
+            "local_phase_abandoned": int(self.local_abandoned),
             "tangent_refreshes": int(self.refreshes),
             "tangent_refresh_time_s": self.t_refresh,
         }

@@ -47,6 +47,12 @@ HOT_MARGIN = 5.0
 MAX_HOT_CELLS = 48
 MAX_HOT_DOFS = 400
 MAX_CELL_ITERATIONS = 8
+#: Local divergence guard: when a local correction leaves the residual (catenary or pantographs)
+#: above ``LOCAL_GROWTH`` times the smallest value the step's local phase has reached, the local
+#: iteration matrix (the constant ``S_WW``) does not fit the state there (under strong gusts it
+#: can make the residual grow by ~1.3x per correction), and the step goes on with global
+#: corrections only.
+LOCAL_GROWTH = 2.0
 
 
 @dataclass(frozen=True)

@@ -19,6 +19,7 @@ from pantowind.catenary import (
     solve_static,
 )
 from pantowind.dynamics import Pantograph, SimulationSettings, load_pantograph, simulate
+from pantowind.errors import SimulationError
 from pantowind.wind import LineGrid, WindSettings, generate_field
 
 SPEED = 320.0 / 3.6
@@ -197,3 +198,36 @@ def test_tangent_refresh_off_keeps_the_constant_matrix(simple):
     assert s["tangent_refreshes"] == 0 and s["local_iterations_total"] > 0
     assert s["newton_iterations_mean"] > local.solver["newton_iterations_mean"]
     assert np.abs(const.contact_force - glob.contact_force).max() < TOL
+
+
+def test_diverging_local_phase_hands_the_step_to_global_corrections(simple, monkeypatch):
+    """The local divergence guard (``LOCAL_GROWTH``): with every window correction over-relaxed
+    2.5-fold (``S_WW`` solves of the local phase scaled, so local iterations diverge, as the
+    constant ``S_WW`` does under strong gusts where it misses the current tangent), the steps
+    leave the local phase and converge with global corrections; the run then agrees with
+    all-global iterations within the tolerance. Without the guard the same run needs
+    refactorisations or fails."""
+    from pantowind.dynamics import _local, _newton
+
+    blown, loads, _, glob, _ = _gusty_runs(simple, "predictor")
+
+    class OverRelaxed(_local.SkylineCholesky):
+        def solve(self, b):
+            return 2.5 * super().solve(b)
+
+    monkeypatch.setattr(_local, "SkylineCholesky", OverRelaxed)
+    settings = _settings(time_step=2e-3, end_x=160.0)
+    guarded = simulate(blown, [_pantograph()], SPEED, settings, loads=loads)
+    s = guarded.solver
+    assert s["local_phase_abandoned"] > 0 and s["local_iterations_total"] > 0
+    assert np.abs(guarded.contact_force - glob.contact_force).max() < TOL
+    assert np.abs(guarded.contact_y - glob.contact_y).max() < 1e-6  # m
+
+    monkeypatch.setattr(_newton, "LOCAL_GROWTH", np.inf)
+    try:
+        unguarded = simulate(blown, [_pantograph()], SPEED, settings, loads=loads)
+    except SimulationError as exc:
+        assert "did not converge" in str(exc)
+    else:
+        assert unguarded.solver["local_phase_abandoned"] == 0
+        assert unguarded.solver["refactorisations"] > 0
