@@ -236,7 +236,7 @@ def verdict_pages(tables: CampaignTables) -> Iterator[tuple[str, Figure]]:
         rows, colours = [], []
         for variant in dict.fromkeys(g["variant"]):
             by = g[g["variant"] == variant].set_index("statistic")
-            row = [f"{u:g}", f"{100 * i:g}", str(variant)]
+            row = [f"{u:g}", f"{100 * i:g}", textwrap.fill(str(variant), 24)]
             if multi_p:
                 row.insert(2, "-" if pd.isna(p) else str(p))
             cols = []
@@ -263,7 +263,6 @@ def verdict_pages(tables: CampaignTables) -> Iterator[tuple[str, Figure]]:
         blocks.append((rows, colours))
     header = ["U [m/s]", "I [%]", "variant"] + (["panto"] if multi_p else [])
     header += [f"{_SHORT[c.statistic]} {c.violation_text}" for c in crits]
-    n_lead = len(header) - len(crits)
     widths = [0.06, 0.05, 0.12] + ([0.05] if multi_p else []) + [
         (0.96 - 0.23 - (0.05 if multi_p else 0)) / len(crits)] * len(crits)
     pages = _pack_blocks(blocks, VERDICT_ROWS_PER_PAGE)
@@ -289,17 +288,17 @@ def verdict_pages(tables: CampaignTables) -> Iterator[tuple[str, Figure]]:
         ax.axis("off")
         chunk, cchunk = pages[k]
         if chunk:
-            # the table fills a fixed share of the axes per row, so a full page ends above the
-            # rule text below it
-            height = (len(chunk) + 1) / (max(VERDICT_ROWS_PER_PAGE, len(chunk)) + 1)
+            # a row of two text lines fills a fixed share of the axes (a taller row a multiple
+            # of it), so a full page of such rows ends above the rule text below it
+            units = [max(1.0, max(x.count("\n") + 1 for x in row) / 2) for row in chunk]
+            height = (sum(units) + 1) / (max(VERDICT_ROWS_PER_PAGE, sum(units)) + 1)
             t = ax.table(cellText=chunk, colLabels=header, colWidths=widths,
                          cellColours=cchunk, bbox=(0.0, 1.0 - height, 1.0, height),
                          cellLoc="center")
             t.auto_set_font_size(False)
             t.set_fontsize(7)
-            for (r, c), cell in t.get_celld().items():
-                if r > 0 and c < n_lead:
-                    cell.set_text_props(fontsize=7)
+            for (r, _c), cell in t.get_celld().items():
+                cell.set_height(units[r - 1] if r > 0 else 1.0)  # the bbox scales them
         else:
             _no_data(ax, "no criteria")
         fig.text(0.03, 0.13, textwrap.fill(rule, 165), va="top", ha="left", fontsize=8)

@@ -168,3 +168,31 @@ def test_verdict_pages_keep_blocks_whole_and_end_above_the_rule_text():
             rule.get_window_extent(renderer).get_points())[1, 1]
         assert table_bottom > rule_top
     assert seen.count("every variant") == 10
+
+
+def test_verdict_page_cells_hold_their_text():
+    """A long variant name and the long robustness text naming it (the variant's verdict
+    differs: 3 lines at the page's wrap width) stay inside their cells: names are wrapped and
+    rows are as tall as their text."""
+    from matplotlib.backends.backend_agg import FigureCanvasAgg
+
+    from pantowind.assessment import collect
+    from pantowind.assessment._report import verdict_pages
+
+    store = make_store(speeds=(30.0,), intensities=(0.25,), n_realisations=30, seed=3)
+    name = "isotropic-en1991-turbulence-with-along-track-decay-8"
+    add_variant(store, name, spread=2.0)
+    tables = collect(store, AssessmentSettings(stat_max_limit_N=600.0))
+    (_, fig), = verdict_pages(tables)
+    FigureCanvasAgg(fig).draw()
+    renderer = fig.canvas.get_renderer()
+    cells = fig.axes[0].tables[0].get_celld()
+    texts = [cell.get_text().get_text() for cell in cells.values()]
+    assert any(t.startswith("depends on: isotropic") and t.count("\n") >= 2 for t in texts)
+    for cell in cells.values():
+        if not cell.get_text().get_text():
+            continue
+        box = cell.get_window_extent(renderer)
+        text = cell.get_text().get_window_extent(renderer)
+        assert box.y0 <= text.y0 + 0.5 and text.y1 <= box.y1 + 0.5, cell.get_text().get_text()
+        assert box.x0 <= text.x0 + 0.5 and text.x1 <= box.x1 + 0.5, cell.get_text().get_text()
