@@ -25,17 +25,33 @@ from ..numerics import UINDEX as _U
 
 
 @njit(cache=True, error_model="numpy")
-def gusts_at_time(velocity, k, a, out):
-    """Linear interpolation in time of the gust field: ``out[p, c] = velocity[c, p, k..k+1]``.
+def gusts_at_time(velocity_by_time, k, a, out):
+    """Linear interpolation in time of the gust field: ``out[p, c]`` between
+    ``velocity_by_time[k, p, c]`` and ``velocity_by_time[k + 1, p, c]``.
 
-    velocity : (3, n_points, nt) m/s (u, v, w); k : index with time[k] <= t; a : weight of k+1.
-    out : (n_points, 3) written.
+    velocity_by_time : (nt, n_points, 3) m/s (u, v, w), time-major so that the two samples are
+    two contiguous blocks; k : index with time[k] <= t; a : weight of k+1. out : (n_points, 3)
+    written.
     """
-    n_points = velocity.shape[1]
-    k1 = min(k + 1, velocity.shape[2] - 1)
+    n_points = velocity_by_time.shape[1]
+    k1 = min(k + 1, velocity_by_time.shape[0] - 1)
     for p in range(n_points):
         for c in range(3):
-            out[p, c] = (1.0 - a) * velocity[c, p, k] + a * velocity[c, p, k1]
+            out[p, c] = (1.0 - a) * velocity_by_time[k, p, c] + a * velocity_by_time[k1, p, c]
+
+
+@njit(cache=True, error_model="numpy")
+def layer_stencil(xs, idx, x, i0, i1, wx):
+    """Linear interpolation in x on one layer: for each ``x[k]`` (clipped to the layer's ends
+    ``xs[0]``, ``xs[-1]``; ``xs`` ascending, at least 2 points) the point indices ``i0[k]``,
+    ``i1[k]`` (from ``idx``) of its interval and the weight ``wx[k]`` of ``i1``."""
+    n = xs.shape[0]
+    for k in range(x.shape[0]):
+        xc = min(max(x[k], xs[0]), xs[n - 1])
+        j = min(max(np.searchsorted(xs, xc, side="right"), 1), n - 1)
+        wx[k] = (xc - xs[j - 1]) / (xs[j] - xs[j - 1])
+        i0[k] = idx[j - 1]
+        i1[k] = idx[j]
 
 
 # atan(z) = z + z w P(w), w = z^2, |z| <= tan(pi/8): P is our degree-10 Chebyshev fit (numpy

@@ -13,6 +13,7 @@ the state and the gusts are built once, as :attr:`WindLoads.arrays`.
 
 from __future__ import annotations
 
+import bisect
 import copy
 from dataclasses import dataclass
 from typing import Any
@@ -128,8 +129,11 @@ class _FieldLayers:
 
     def __init__(self, field: Any):
         self.time = np.ascontiguousarray(field.time, dtype=float)
-        # float32 or float64, kept as given (no copy of a large field)
+        # float32 or float64, kept as given; the time-major copy (nt, n_points, 3) is what a
+        # time step reads (two contiguous samples instead of a strided pass over the field)
         self.velocity = np.asarray(field.velocity)
+        self.velocity_by_time = np.ascontiguousarray(self.velocity.transpose(2, 1, 0))
+        self._times = self.time.tolist()
         points = np.asarray(field.points, dtype=float)
         layer = np.asarray(_point_layers(field), dtype=np.int64)
         n_points = points.shape[0]
@@ -157,10 +161,12 @@ class _FieldLayers:
             return z, z, np.zeros(x.shape)
         # beyond the grid ends (e.g. wire runs to the anchors outside the supports) the wind of the
         # end point is used
-        xc = np.clip(x, xs[0], xs[-1])
-        j = np.clip(np.searchsorted(xs, xc, side="right"), 1, xs.size - 1)
-        wx = (xc - xs[j - 1]) / (xs[j] - xs[j - 1])
-        return idx[j - 1], idx[j], wx
+        flat = np.ascontiguousarray(x).reshape(-1)
+        i0 = np.empty(flat.shape, dtype=np.int64)
+        i1 = np.empty(flat.shape, dtype=np.int64)
+        wx = np.empty(flat.shape)
+        _kernels.layer_stencil(xs, idx, flat, i0, i1, wx)
+        return i0.reshape(x.shape), i1.reshape(x.shape), wx.reshape(x.shape)
 
     def time_weights(self, t: float) -> tuple[int, float]:
         time = self.time
@@ -172,8 +178,9 @@ class _FieldLayers:
             )
         if time.size == 1:
             return 0, 0.0
-        k = int(np.clip(np.searchsorted(time, t, side="right") - 1, 0, time.size - 2))
-        a = float(np.clip((t - time[k]) / (time[k + 1] - time[k]), 0.0, 1.0))
+        times = self._times  # Python floats: this runs once per time step
+        k = min(max(bisect.bisect_right(times, t) - 1, 0), len(times) - 2)
+        a = float(min(max((t - times[k]) / (times[k + 1] - times[k]), 0.0), 1.0))
         return k, a
 
 
@@ -347,7 +354,7 @@ class WindLoads:
     def _gusts(self, t: float) -> np.ndarray:
         if self.field is not None and t != self._gust_time:
             k, a = self.field.time_weights(t)
-            _kernels.gusts_at_time(self.field.velocity, k, a, self._gust)
+            _kernels.gusts_at_time(self.field.velocity_by_time, k, a, self._gust)
             self._gust_time = t
         return self._gust
 
