@@ -1,15 +1,17 @@
 """Experiments of the lock-step batch route (not used by the package): the two full-line kernels
 whose matrix reads K realisations in lock-step could share, written for K columns at once.
 
-* :func:`skyline_solve_many`: ``A^-1 X`` for ``X`` (n, K) with the factor of
+* :func:`skyline_solve_cols`: ``A^-1 X`` for ``X`` (n, K) with the factor of
   ``pantowind.dynamics._kernels.skyline_factor``, node blocks of six rows as in the package's
-  ``skyline_solve``; every column receives its terms in the same order as the single solve, so
-  each column is bitwise its single solve.
+  ``skyline_solve``, each block's factor rows read once for all K columns; every column receives
+  its terms in the same order as the single solve, so each column is bitwise its single solve.
 * :func:`mass_stiffness_many`: the block products of ``pantowind.dynamics._residual.
   residual_split`` (``M X_a + K0 X_v`` in symmetric 3x3 block storage) for K columns; each column
   bitwise the single kernel's product.
 
 ``benchmarks/bench_throughput.py`` times them against K single calls and checks the columns.
+Both restate the package kernels' arithmetic on purpose (a K-column pass cannot call the
+single-column kernel and still read the matrix once); the bitwise check ties them to it.
 """
 
 from __future__ import annotations
@@ -17,129 +19,6 @@ from __future__ import annotations
 from numba import njit
 
 from pantowind.numerics import UINDEX as U
-
-
-@njit(cache=True, error_model="numpy")
-def _forward_many(first, ptr, vals, x, acc):
-    n = first.shape[0]
-    m = x.shape[1]
-    i = 0
-    while i < n:
-        f = first[U(i)]
-        same = i + 5 < n
-        if same:
-            for r in range(1, 6):
-                if first[U(i + r)] != f:
-                    same = False
-        if same:
-            w = i - f
-            base = ptr[U(i)]
-            for r in range(6):
-                for c in range(m):
-                    acc[U(r), U(c)] = x[U(i + r), U(c)]
-            for o in range(w):
-                q = base + o
-                v0 = vals[U(q)]
-                v1 = vals[U(q + w + 1)]
-                v2 = vals[U(q + 2 * w + 3)]
-                v3 = vals[U(q + 3 * w + 6)]
-                v4 = vals[U(q + 4 * w + 10)]
-                v5 = vals[U(q + 5 * w + 15)]
-                k = U(f + o)
-                for c in range(m):
-                    xk = x[k, U(c)]
-                    acc[0, U(c)] -= v0 * xk
-                    acc[1, U(c)] -= v1 * xk
-                    acc[2, U(c)] -= v2 * xk
-                    acc[3, U(c)] -= v3 * xk
-                    acc[4, U(c)] -= v4 * xk
-                    acc[5, U(c)] -= v5 * xk
-            for r in range(6):
-                pr = ptr[U(i + r)] - f
-                for s in range(r):
-                    lv = vals[U(pr + i + s)]
-                    for c in range(m):
-                        acc[U(r), U(c)] -= lv * x[U(i + s), U(c)]
-                d = vals[U(pr + i + r)]
-                for c in range(m):
-                    x[U(i + r), U(c)] = acc[U(r), U(c)] / d
-            i += 6
-        else:
-            pi = ptr[U(i)] - f
-            for c in range(m):
-                acc[0, U(c)] = x[U(i), U(c)]
-            for k in range(f, i):
-                lv = vals[U(pi + k)]
-                for c in range(m):
-                    acc[0, U(c)] -= lv * x[U(k), U(c)]
-            d = vals[U(pi + i)]
-            for c in range(m):
-                x[U(i), U(c)] = acc[0, U(c)] / d
-            i += 1
-
-
-@njit(cache=True, error_model="numpy")
-def _backward_many(first, ptr, vals, x, acc):
-    m = x.shape[1]
-    i = first.shape[0] - 1
-    while i >= 0:
-        f = first[U(i)]
-        same = i >= 5
-        if same:
-            for r in range(1, 6):
-                if first[U(i - r)] != f:
-                    same = False
-        if same:
-            r0 = i - 5
-            for r in range(5, -1, -1):
-                pr = ptr[U(r0 + r)] - f
-                for c in range(m):
-                    acc[U(r), U(c)] = x[U(r0 + r), U(c)]
-                for s in range(5, r, -1):
-                    lv = vals[U(ptr[U(r0 + s)] - f + r0 + r)]
-                    for c in range(m):
-                        acc[U(r), U(c)] -= lv * acc[U(s), U(c)]
-                d = vals[U(pr + r0 + r)]
-                for c in range(m):
-                    acc[U(r), U(c)] = acc[U(r), U(c)] / d
-                    x[U(r0 + r), U(c)] = acc[U(r), U(c)]
-            w = r0 - f
-            base = ptr[U(r0)]
-            for o in range(w - 1, -1, -1):
-                q = base + o
-                v0 = vals[U(q)]
-                v1 = vals[U(q + w + 1)]
-                v2 = vals[U(q + 2 * w + 3)]
-                v3 = vals[U(q + 3 * w + 6)]
-                v4 = vals[U(q + 4 * w + 10)]
-                v5 = vals[U(q + 5 * w + 15)]
-                k = U(f + o)
-                for c in range(m):
-                    t = x[k, U(c)] - v5 * acc[5, U(c)]
-                    t -= v4 * acc[4, U(c)]
-                    t -= v3 * acc[3, U(c)]
-                    t -= v2 * acc[2, U(c)]
-                    t -= v1 * acc[1, U(c)]
-                    x[k, U(c)] = t - v0 * acc[0, U(c)]
-            i -= 6
-        else:
-            pi = ptr[U(i)] - f
-            d = vals[U(pi + i)]
-            for c in range(m):
-                acc[0, U(c)] = x[U(i), U(c)] / d
-                x[U(i), U(c)] = acc[0, U(c)]
-            for k in range(i - 1, f - 1, -1):
-                lv = vals[U(pi + k)]
-                for c in range(m):
-                    x[U(k), U(c)] -= lv * acc[0, U(c)]
-            i -= 1
-
-
-@njit(cache=True)
-def skyline_solve_many(first, ptr, vals, x, acc):
-    """``A^-1 X`` in place for ``x`` (n, K) C-contiguous; ``acc`` (6, K) scratch."""
-    _forward_many(first, ptr, vals, x, acc)
-    _backward_many(first, ptr, vals, x, acc)
 
 
 @njit(cache=True, error_model="numpy", fastmath={"contract"})

@@ -31,12 +31,17 @@ def test_smoke_campaign_is_the_ci_size():
             wind["realisations"]) == (2, 2, 2)
 
 
+def _shipped(monkeypatch, *names: str) -> list:
+    """The shipped campaigns ``campaigns/chengdu-chongqing-crosswind<name>.toml``, loaded with
+    the real executor."""
+    monkeypatch.delenv("PANTOWIND_CAMPAIGN_EXECUTOR")
+    return [load_campaign(REPO / "campaigns" / f"chengdu-chongqing-crosswind{n}.toml")
+            for n in names]
+
+
 def test_readings_campaign_default_reading_is_the_quick_campaign(monkeypatch):
     """The readings campaign's default variant is the quick campaign: the same jobs and ids."""
-    quick = REPO / "campaigns" / "chengdu-chongqing-crosswind-quick.toml"
-    readings = REPO / "campaigns" / "chengdu-chongqing-crosswind-readings.toml"
-    monkeypatch.delenv("PANTOWIND_CAMPAIGN_EXECUTOR")
-    q, r = load_campaign(quick), load_campaign(readings)
+    q, r = _shipped(monkeypatch, "-quick", "-readings")
     assert len(r.variant_names) >= 2
     assert r.fingerprint == q.fingerprint
     default = [j for j in expand_jobs(r) if j.variant == "default"]
@@ -44,10 +49,7 @@ def test_readings_campaign_default_reading_is_the_quick_campaign(monkeypatch):
 
 
 def test_quick_crosswind_campaign_is_the_start_of_the_full_one(monkeypatch):
-    quick = REPO / "campaigns" / "chengdu-chongqing-crosswind-quick.toml"
-    full = REPO / "campaigns" / "chengdu-chongqing-crosswind.toml"
-    monkeypatch.delenv("PANTOWIND_CAMPAIGN_EXECUTOR")
-    q, f = load_campaign(quick), load_campaign(full)
+    q, f = _shipped(monkeypatch, "-quick", "")
     assert q.fingerprint == f.fingerprint
     full_jobs = {j.job_id: j for j in expand_jobs(f)}
     assert all(full_jobs[j.job_id] == j for j in expand_jobs(q))
@@ -57,10 +59,7 @@ def test_attribution_campaign_shares_the_readings_jobs(monkeypatch):
     """The attribution campaign's default and paper-reading jobs are the readings campaign's jobs
     at its one point (30 m/s, 25 %): same ids and seeds, so ``--reuse`` of a readings store
     copies them; its other variants are new jobs under the same seeds."""
-    readings = REPO / "campaigns" / "chengdu-chongqing-crosswind-readings.toml"
-    attribution = REPO / "campaigns" / "chengdu-chongqing-crosswind-attribution.toml"
-    monkeypatch.delenv("PANTOWIND_CAMPAIGN_EXECUTOR")
-    r, a = load_campaign(readings), load_campaign(attribution)
+    r, a = _shipped(monkeypatch, "-readings", "-attribution")
     assert a.fingerprint == r.fingerprint
     readings_jobs = {j.job_id: j for j in expand_jobs(r)}
     mine = expand_jobs(a)
