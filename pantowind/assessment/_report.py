@@ -20,6 +20,7 @@ import pandas as pd
 from matplotlib.figure import Figure
 
 from .. import __version__
+from ..errors import RunStopped
 from ._ensemble import Criterion, criteria, density
 from ._settings import AssessmentSettings
 from ._statistics import filtered_contact_force
@@ -55,6 +56,26 @@ BOXPLOT_STATISTICS = (
     ("head_range_m", None),
 )
 TABLE_ROWS_PER_PAGE = 24
+#: Fewest done realisations of one (U, I, pantograph) for a density curve. With fewer, Scott's
+#: bandwidth rests on a standard deviation of relative error 1/sqrt(2 (n - 1)) (> 24 %), and the
+#: curve shows mostly the kernel: the density page draws the values as points instead and says so.
+MIN_DENSITY_N = 10
+#: Axis labels: the quantity in words, and its unit.
+AXIS_LABELS = {
+    "mean_N": "mean contact force [N]",
+    "std_N": "contact-force std [N]",
+    "stat_max_N": "statistical maximum of contact force [N]",
+    "stat_min_N": "statistical minimum of contact force [N]",
+    "actual_max_N": "actual maximum contact force [N]",
+    "actual_min_N": "actual minimum contact force [N]",
+    "contact_loss_pct": "contact loss [% of the window's samples]",
+    "max_support_uplift_m": "uplift at the steady arms [m]",
+    "head_range_m": "range of head vertical motion [m]",
+    "max_lateral_deviation_m": "lateral deviation of the contact point [m]",
+    "max_head_uplift_m": "vertical uplift of the head [m]",
+}
+#: Statistics that cannot be negative: their axis starts at 0.
+NON_NEGATIVE = ("std_N", "contact_loss_pct", "head_range_m", "max_lateral_deviation_m")
 _SHORT = {
     "stat_max_N": "stat max",
     "stat_min_N": "stat min",
@@ -89,7 +110,34 @@ def write_report(
     listed on the cover page and appear in the per-job CSV with their status and no statistics.
     """
     tables = collect(store, settings, recompute=recompute)
-    return write_outputs(store, tables, pdf=pdf, csv=csv, summary_csv=summary_csv)
+    report = write_outputs(store, tables, pdf=pdf, csv=csv, summary_csv=summary_csv)
+    if _done(tables).empty:
+        raise NoCompletedJob(_no_completed_job_text(store, tables, report))
+    return report
+
+
+class NoCompletedJob(RunStopped):
+    """No job of the store completed: nothing to assess. Raised by :func:`write_report` after
+    it wrote its files (a one-page PDF that lists the jobs' causes of failure); the CLI prints
+    the message, which says what to do next, and exits with status 1."""
+
+
+def _no_completed_job_text(store: Any, tables: CampaignTables, report: Report) -> str:
+    jobs = tables.jobs.drop_duplicates("job_id")
+    counts = jobs["status"].value_counts().to_dict()
+    where = getattr(store, "path", None) or "DIR"
+    campaign_file = (getattr(store, "manifest", None) or {}).get("campaign_file", "CAMPAIGN_FILE")
+    causes = pd.Series(list(tables.problems.values()), dtype=object).value_counts()
+    lines = [f"no job of {campaign_name(store)} completed ("
+             + ", ".join(f"{v} {k}" for k, v in sorted(counts.items())) + "): nothing to assess"]
+    lines += [f"  {n} job(s): {cause}" for cause, n in causes.head(3).items()]
+    if len(causes) > 3:
+        lines.append(f"  ... {len(causes) - 3} other cause(s): see the per-job CSV")
+    lines += [f"wrote {path}" for path in report.files.values()]
+    retry = " --retry-failed" if counts.get("failed") else ""
+    lines.append(f"next: `pantowind status {where}`; mend the cause, then `pantowind run "
+                 f"{campaign_file} --out {where}{retry}`")
+    return "\n".join(lines)
 
 
 def write_outputs(
@@ -190,6 +238,8 @@ def report_figures(store: Any, tables: CampaignTables) -> Iterator[tuple[str, Fi
     (boxplots and exceedance with every variant side by side; densities and histories of the
     ``default`` variant when the campaign has several), and the result tables of every variant."""
     yield _cover(store, tables)
+    if _done(tables).empty:  # nothing to assess: the cover says so and lists the causes
+        return
     yield from verdict_pages(tables)
     crits = {c.statistic: c for c in criteria(tables.settings)}
     base = _default_only(tables)
@@ -361,7 +411,13 @@ def _cover(store: Any, tables: CampaignTables) -> tuple[str, Figure]:
         f"{counts.get('missing', 0)} missing"
         + "".join(f", {counts[k]} {k}" for k in ("unreadable", "unassessable") if counts.get(k)),
     ]
-    if n_done < n_total:
+    if n_done == 0:
+        lines.append(
+            f"NO JOB COMPLETED: none of the {n_total} jobs has statistics, so this report has no "
+            "figures. The jobs' causes are below; `pantowind status` lists the store, and "
+            "`pantowind run` with the same --out (and --retry-failed for failed jobs) runs them."
+        )
+    elif n_done < n_total:
         lines.append(
             f"INCOMPLETE CAMPAIGN: {n_total - n_done} of {n_total} jobs have no statistics; "
             "the figures use the done jobs only (n per box in the table)."
@@ -391,7 +447,7 @@ def _cover(store: Any, tables: CampaignTables) -> tuple[str, Figure]:
             f"EN 50367 mean-force reference {s.mean_target_a:g} v^2 + {s.mean_target_b:g} N "
             f"= {s.mean_target_N(kmh):.1f} N at {kmh:.0f} km/h (shown, not a criterion)."
         )
-    lines += ["", *findings(tables)]
+    lines += ["", *findings(tables)] if n_done else []
     lines += ["", f"Generated {_dt.datetime.now(_dt.UTC):%Y-%m-%d %H:%M} UTC."]
     wrapped = []
     for line in lines:
@@ -436,11 +492,19 @@ def _model_table_lines(file_tables: dict) -> list[str]:
 
 
 def findings(tables: CampaignTables) -> list[str]:
-    """One line per criterion and wind speed: the lowest intensity at which any realisation
-    violates it, with the share there and at the highest intensity (with intervals)."""
-    out = ["Findings (share of done realisations violating a criterion, 95 % interval):"]
+    """One line per criterion: per wind speed, the lowest intensity at which any realisation
+    violates it, and how many of how many do there and at the highest intensity, with the
+    share's two-sided interval of the summary (named; the verdict page's bounds are one-sided
+    Clopper-Pearson bounds of the same share)."""
+    s = tables.settings
+    interval = f"{100 * s.confidence_level:g} % {_method_name(s.confidence_method)} interval"
+    out = [
+        "Findings: share of the done realisations violating each criterion, with its "
+        f"{interval} (the verdict page bounds the same share one-sided, Clopper-Pearson, at "
+        f"{100 * s.verdict_confidence_level:g} %):"
+    ]
     summary = tables.summary
-    for c in criteria(tables.settings):
+    for c in criteria(s):
         rows = summary[(summary["statistic"] == c.statistic) & (summary["n"] > 0)]
         parts = []
         for (u, p), g in rows.groupby(["wind_speed_mps", "pantograph"], sort=True):
@@ -452,23 +516,36 @@ def findings(tables: CampaignTables) -> list[str]:
             if hit.empty:
                 n_lo, n_hi = int(g["n"].min()), int(g["n"].max())
                 n_text = f"{n_lo}" if n_lo == n_hi else f"{n_lo}-{n_hi}"
-                parts.append(f"{where}: none (n = {n_text} per I)")
+                parts.append(f"{where}: not violated ({n_text} realisations per I)")
                 continue
             first, last = hit.iloc[0], g.iloc[-1]
-            text = f"{where}: from I = {100 * first['turbulence_intensity']:g} % " + _p_ci(first)
+            text = (f"{where}: violated from I = {100 * first['turbulence_intensity']:g} %, "
+                    f"{_share_text(first, interval)}")
             if last["turbulence_intensity"] != first["turbulence_intensity"]:
-                text += f", at I = {100 * last['turbulence_intensity']:g} % " + _p_ci(last)
+                text += (f"; at I = {100 * last['turbulence_intensity']:g} %, "
+                         f"{_share_text(last, 'interval')}")
             parts.append(text)
         unit = STATISTIC_LABELS[c.statistic][1]
-        out.append(f"  {c.label} {c.violation_text} {unit}: " + ("; ".join(parts) or "no data"))
+        out.append(f"  {c.label} {c.violation_text} {unit}: " + ("; ".join(parts) or "no data")
+                   + ".")
     return out
 
 
-def _p_ci(row: pd.Series) -> str:
+def _method_name(method: str) -> str:
+    return {"wilson": "Wilson", "clopper-pearson": "Clopper-Pearson"}.get(method, method)
+
+
+def _share_text(row: pd.Series, interval: str) -> str:
+    """``2 of 2 realisations (100 %, 95 % Wilson interval 34.2-100 %)``."""
     return (
-        f"{_pct(row['exceedance_probability'])} % [{_pct(row['ci_low'])}, {_pct(row['ci_high'])}]"
-        f" of {int(row['n'])}"
+        f"{int(row['n_exceed'])} of {int(row['n'])} realisations "
+        f"({_pct_short(row['exceedance_probability'])} %, {interval} "
+        f"{_pct_short(row['ci_low'])}-{_pct_short(row['ci_high'])} %)"
     )
+
+
+def _pct_short(x: float) -> str:
+    return "-" if not np.isfinite(x) else f"{100 * x:.1f}".removesuffix(".0")
 
 
 def _model_text(store: Any, tables: CampaignTables) -> str:
@@ -543,12 +620,27 @@ def _boxplots(
         ax.set_xticks([100 * i for i in intensities], [f"{100 * i:g}" for i in intensities])
         ax.set_xlim(100 * (intensities[0] - step), 100 * (intensities[-1] + step))
         ax.set_xlabel("turbulence intensity I [%]")
-        ax.set_ylabel(f"{stat} [{unit}]")
+        ax.set_ylabel(AXIS_LABELS.get(stat, f"{label} [{unit}]"))
         ax.set_title(f"U = {u:g} m/s")
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8, loc="best")
+    if stat in NON_NEGATIVE:
+        _non_negative_axis(fig.axes[0], stat, done[stat].to_numpy(dtype=float))
     return title, fig
+
+
+def _non_negative_axis(ax, stat: str, values: np.ndarray) -> None:
+    """y from 0 for a statistic that cannot be negative (the axes share y); all zeros (no
+    contact loss at all) get a visible range and say so."""
+    v = values[np.isfinite(values)]
+    top = ax.get_ylim()[1]
+    if v.size and not np.any(v > 0):
+        top = 1.0
+        for a in ax.figure.axes:
+            a.text(0.5, 0.6, f"{STATISTIC_LABELS[stat][0]}: 0 in every run", ha="center",
+                   transform=a.transAxes, color="0.3")
+    ax.set_ylim(0.0, max(top, 1e-12))
 
 
 def _group_label(variant: str, pantograph: Any, by_variant: bool, by_pantograph: bool) -> str:
@@ -558,48 +650,73 @@ def _group_label(variant: str, pantograph: Any, by_variant: bool, by_pantograph:
 
 
 def _densities(tables: CampaignTables, u: float, crits: dict) -> tuple[str, Figure]:
+    """Kernel density estimates of the statistical maximum and minimum per intensity; with
+    fewer than :data:`MIN_DENSITY_N` realisations in a group, every group's values as points."""
     title = f"Densities of statistical maximum and minimum, U = {u:g} m/s (paper Fig. 20)"
     fig = _figure(title)
-    done = _done(tables)
-    at_u = done[done["wind_speed_mps"] == u]
+    at_u = _done(tables)[lambda d: d["wind_speed_mps"] == u]
+    multi = len(_pantographs(tables)) > 1
+    groups = [(i, p, gp) for (i, p), gp in at_u.groupby(["turbulence_intensity", "pantograph"],
+                                                         sort=True)]
+    n_min = min((int(np.isfinite(gp["stat_max_N"].to_numpy(dtype=float)).sum())
+                 for _, _, gp in groups), default=0)
+    as_points = n_min < MIN_DENSITY_N
     for ax, stat in zip(fig.subplots(1, 2), ("stat_max_N", "stat_min_N"), strict=True):
         all_v = at_u[stat].to_numpy(dtype=float)
         all_v = all_v[np.isfinite(all_v)]
-        crit = crits.get(stat)
         if all_v.size == 0:
             _no_data(ax)
+        elif as_points:
+            _density_points(ax, groups, stat, multi)
         else:
-            lo, hi = all_v.min(), all_v.max()
-            if crit is not None:
-                lo, hi = min(lo, crit.limit), max(hi, crit.limit)
-            pad = 0.25 * (hi - lo) + 1.0
-            grid = np.linspace(lo - pad, hi + pad, 400)
-            for k, (i, g) in enumerate(at_u.groupby("turbulence_intensity", sort=True)):
-                for p, gp in g.groupby("pantograph", sort=True):
-                    v = gp[stat].to_numpy(dtype=float)
-                    d = density(v, grid)
-                    name = f"I = {100 * i:g} %" + (
-                        f", pantograph {p}" if len(_pantographs(tables)) > 1 else ""
-                    )
-                    if d is None:  # fewer than 2 values or no spread: mark the value(s)
-                        ax.plot(v, np.zeros_like(v), "|", ms=20, color=f"C{k}", label=name)
-                    else:
-                        ax.plot(
-                            grid,
-                            d,
-                            color=f"C{k}",
-                            ls=("-", "--", ":", "-.")[int(p) % 4],
-                            label=f"{name} (n = {v.size})",
-                        )
-        _limit_line(ax, crit, horizontal=False)
-        ax.set_xlabel(f"{stat} [N]")
-        ax.set_ylabel("probability density [1/N]")
+            _density_curves(ax, groups, stat, all_v, crits.get(stat), multi)
+        _limit_line(ax, crits.get(stat), horizontal=False)
+        ax.set_xlabel(AXIS_LABELS[stat])
         ax.set_title(STATISTIC_LABELS[stat][0])
         ax.grid(alpha=0.3)
         if ax.get_legend_handles_labels()[0]:
             ax.legend(fontsize=8)
-    fig.text(0.5, 0.01, "Gaussian kernel density estimates, Scott's rule bandwidth.", ha="center")
+    if as_points and groups:
+        note = (f"Too few realisations for a density: n = {n_min} in the smallest group, fewer "
+                f"than {MIN_DENSITY_N}; each realisation's value is shown as a point instead.")
+        fig.text(0.5, 0.945, note, ha="center", fontsize=10, color="tab:red")
+    fig.text(0.5, 0.01, "Gaussian kernel density estimates, Scott's rule bandwidth, from "
+             f"{MIN_DENSITY_N} realisations per intensity on; points below that.", ha="center")
     return title, fig
+
+
+def _group_name(i: float, p: Any, multi: bool) -> str:
+    return f"I = {100 * i:g} %" + (f", pantograph {p}" if multi else "")
+
+
+def _density_points(ax, groups: list, stat: str, multi: bool) -> None:
+    for k, (i, p, gp) in enumerate(groups):
+        v = gp[stat].to_numpy(dtype=float)
+        v = v[np.isfinite(v)]
+        ax.plot(v, np.full(v.size, k), "o", ms=7, color=f"C{k}", alpha=0.8,
+                label=f"{_group_name(i, p, multi)} (n = {v.size})")
+    ax.set_yticks(range(len(groups)), [_group_name(i, p, multi) for i, p, _ in groups])
+    ax.set_ylim(-0.7, len(groups) - 0.3)
+
+
+def _density_curves(ax, groups: list, stat: str, all_v: np.ndarray, crit, multi: bool) -> None:
+    lo, hi = all_v.min(), all_v.max()
+    if crit is not None:
+        lo, hi = min(lo, crit.limit), max(hi, crit.limit)
+    pad = 0.25 * (hi - lo) + 1.0
+    grid = np.linspace(lo - pad, hi + pad, 400)
+    intensities = sorted({i for i, _, _ in groups})
+    for i, p, gp in groups:
+        k = intensities.index(i)
+        v = gp[stat].to_numpy(dtype=float)
+        d = density(v, grid)
+        if d is None:  # no spread: mark the value
+            ax.plot(v, np.zeros_like(v), "|", ms=20, color=f"C{k}",
+                    label=_group_name(i, p, multi))
+        else:
+            ax.plot(grid, d, color=f"C{k}", ls=("-", "--", ":", "-.")[int(p) % 4],
+                    label=f"{_group_name(i, p, multi)} (n = {v.size})")
+    ax.set_ylabel(f"probability density [1/{STATISTIC_LABELS[stat][1]}]")
 
 
 def _histories(store: Any, tables: CampaignTables) -> tuple[str, Figure]:
@@ -670,7 +787,8 @@ def _exceedance(tables: CampaignTables) -> tuple[str, Figure]:
         if rows.empty:
             _no_data(ax)
         ax.set_ylim(-2, 102)
-        ax.set_title(f"P({crit.statistic} {crit.violation_text})", fontsize=10)
+        unit = STATISTIC_LABELS[crit.statistic][1]
+        ax.set_title(f"P({crit.label} {crit.violation_text} {unit})", fontsize=10)
         ax.set_xlabel("turbulence intensity I [%]")
         ax.set_ylabel("exceedance probability [%]")
         ax.grid(alpha=0.3)
@@ -725,14 +843,14 @@ def _table_pages(tables: CampaignTables) -> Iterator[tuple[str, Figure]]:
         "I [%]",
         "variant",
         "panto",
-        "done/jobs",
+        "done/\njobs",
         "mean [N]",
         "std [N]",
         "stat max [N]",
         "stat min [N]",
-        *[f"P({_SHORT[c.statistic]} {c.violation_text}) %" for c in crits],
+        *[f"P({_SHORT[c.statistic]}\n{c.violation_text}) [%]" for c in crits],
     ]
-    widths = [0.045, 0.04, 0.07, 0.04, 0.055] + [0.105] * 4 + [0.085] * len(crits)
+    widths = [0.045, 0.04, 0.07, 0.04, 0.055] + [0.1] * 4 + [0.09] * len(crits)
     rows = _table_rows(tables)
     n_pages = max(1, -(-len(rows) // TABLE_ROWS_PER_PAGE))
     for k in range(n_pages):
@@ -752,6 +870,9 @@ def _table_pages(tables: CampaignTables) -> Iterator[tuple[str, Figure]]:
             t.auto_set_font_size(False)
             t.set_fontsize(7)
             t.scale(1.0, 1.25)
+            for (r, _c), cell in t.get_celld().items():
+                if r == 0:  # the header: two lines of text
+                    cell.set_height(2 * cell.get_height())
         else:
             _no_data(ax, "no jobs")
         level, method = tables.settings.confidence_level, tables.settings.confidence_method

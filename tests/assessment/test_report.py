@@ -131,7 +131,7 @@ def test_summary_exceedance_against_known_ensemble():
     k = int(r["n_exceed"])
     lines = findings(collect(store))
     line = next(x for x in lines if x.strip().startswith("statistical maximum > 350 N"))
-    assert f"U = 30 m/s: from I = 21 % {100 * k / n:.1f} % [" in line and f"of {n}" in line
+    assert f"U = 30 m/s: violated from I = 21 %, {k} of {n} realisations (" in line
 
 
 def test_all_failed_intensity_still_has_summary_rows():
@@ -396,7 +396,7 @@ def test_unreadable_and_unassessable_jobs_are_reported_not_fatal():
         collect(s2, AssessmentSettings(filter_cutoff_hz=400.0))
 
 
-def test_store_without_any_done_job_still_gives_every_page():
+def test_store_without_any_done_job_gives_the_cover_only():
     store = make_store(
         speeds=(20.0, 30.0),
         intensities=(0.1, 0.2),
@@ -407,5 +407,130 @@ def test_store_without_any_done_job_still_gives_every_page():
     tables = collect(store)
     assert tables.jobs.status.value_counts().to_dict() == {"missing": 7, "failed": 1}
     assert (tables.summary["n"] == 0).all() and len(tables.summary) == 4 * 11
-    titles = [title for title, _ in report_figures(store, tables)]
-    assert len(titles) == 18 and titles[1] == "Verdict" and titles[0].startswith("Cover")
+    pages = list(report_figures(store, tables))
+    assert [title for title, _ in pages] == ["Cover: campaign, model, jobs"]
+    text = " ".join(" ".join(t.get_text() for t in pages[0][1].texts).split())
+    assert "NO JOB COMPLETED: none of the 8 jobs has statistics" in text
+    assert "SimulationError: Newton did not converge" in text  # the failed job's cause
+
+
+# ------------------------------------------------------------------- the report's pages, read
+def _page(store, title_start: str):
+    tables = collect(store)
+    for title, fig in report_figures(store, tables):
+        if title.startswith(title_start):
+            FigureCanvasAgg(fig).draw()
+            return tables, fig
+    raise AssertionError(f"no page {title_start!r}")
+
+
+def _fig_text(fig) -> str:
+    return " ".join(" ".join(t.get_text() for t in fig.texts).split())
+
+
+def test_density_page_from_too_few_realisations_shows_the_points_and_says_so():
+    from pantowind.assessment._report import MIN_DENSITY_N
+
+    store = make_store(speeds=(15.0,), intensities=(0.1, 0.2), n_realisations=2)
+    tables, fig = _page(store, "Densities")
+    assert ("Too few realisations for a density: n = 2 in the smallest group, fewer than "
+            f"{MIN_DENSITY_N}") in _fig_text(fig)
+    done = tables.jobs[tables.jobs.status == "done"]
+    for ax, stat in zip(fig.axes[:2], ("stat_max_N", "stat_min_N"), strict=True):
+        points = [line for line in ax.lines if line.get_marker() == "o"]
+        assert len(points) == 2  # one marker line per intensity, every value a point
+        for line, i in zip(points, (0.1, 0.2), strict=True):
+            expected = done.loc[done.turbulence_intensity == i, stat].to_numpy(dtype=float)
+            np.testing.assert_array_equal(np.sort(line.get_xdata()), np.sort(expected))
+    # from MIN_DENSITY_N realisations on: curves, no note
+    store = make_store(speeds=(15.0,), intensities=(0.1,), n_realisations=MIN_DENSITY_N)
+    tables, fig = _page(store, "Densities")
+    assert "Too few" not in _fig_text(fig)
+    [curve] = [line for line in fig.axes[0].lines if len(line.get_xdata()) == 400]
+    v = tables.jobs["stat_max_N"].to_numpy(dtype=float)
+    assert np.max(curve.get_ydata()) == pytest.approx(
+        np.max(sps.gaussian_kde(v)(curve.get_xdata())), rel=1e-12)
+
+
+def test_result_table_text_stays_inside_its_cells():
+    store = make_store(speeds=(15.0, 25.0), intensities=(0.1, 0.2), n_realisations=2)
+    _, fig = _page(store, "Table of results")
+    renderer = fig.canvas.get_renderer()
+    [table] = fig.axes[0].tables
+    outside = []
+    for (r, c), cell in table.get_celld().items():
+        box, text = cell.get_window_extent(renderer), cell.get_text().get_window_extent(renderer)
+        if text.x0 < box.x0 - 0.5 or text.x1 > box.x1 + 0.5 or text.y0 < box.y0 - 0.5 or (
+                text.y1 > box.y1 + 0.5):
+            outside.append((r, c, cell.get_text().get_text()))
+    assert not outside
+    assert table.get_celld()[(0, 9)].get_text().get_text() == "P(stat max\n> 350) [%]"
+
+
+def test_cover_findings_are_a_sentence_with_a_named_interval():
+    store = make_store(speeds=(15.0,), intensities=(0.1, 0.2), n_realisations=2)
+    for job_id in store.results:  # both realisations of both intensities violate 350 N
+        store.results[job_id].contact_force[:] += 400.0
+    lines = findings(collect(store))
+    assert lines[0].startswith("Findings: share of the done realisations violating each "
+                               "criterion, with its 95 % Wilson interval (the verdict page")
+    # Wilson for k = n = 2: lower bound 1 / (1 + z^2 / n) (Wilson 1927), z = 1.95996
+    low = 100 / (1 + sps.norm.ppf(0.975) ** 2 / 2)
+    line = next(x for x in lines if x.strip().startswith("statistical maximum > 350 N"))
+    assert line.strip() == (
+        "statistical maximum > 350 N: U = 15 m/s: violated from I = 10 %, 2 of 2 realisations "
+        f"(100 %, 95 % Wilson interval {low:.1f}-100 %); at I = 20 %, 2 of 2 realisations "
+        f"(100 %, interval {low:.1f}-100 %).")
+
+
+def test_axis_labels_are_words_and_units():
+    store = make_store(speeds=(15.0,), intensities=(0.1, 0.2), n_realisations=3)
+    tables = collect(store)
+    labels = {}
+    for title, fig in report_figures(store, tables):
+        for ax in fig.axes:
+            for text in (ax.get_xlabel(), ax.get_ylabel(), ax.get_title()):
+                labels[text] = title
+    named = {text: title for text, title in labels.items() if any(s in text for s in STATS)}
+    assert not named
+    assert labels["contact-force std [N]"].startswith("Boxplots: standard deviation")
+    assert "statistical maximum of contact force [N]" in labels
+    assert "P(statistical maximum > 350 N)" in labels
+
+
+def test_contact_loss_axis_starts_at_zero_and_says_when_there_is_none():
+    store = make_store(speeds=(15.0, 25.0), intensities=(0.1, 0.2), n_realisations=2)
+    for job_id in store.results:  # a force well above 0: no contact loss in any run
+        store.results[job_id].contact_force[:] += 500.0
+    tables, fig = _page(store, "Boxplots: contact loss")
+    assert (tables.jobs["contact_loss_pct"] == 0).all()
+    for ax in fig.axes:
+        assert ax.get_ylim() == (0.0, 1.0)
+        assert "contact loss: 0 in every run" in [t.get_text() for t in ax.texts]
+    tables, fig = _page(make_store(speeds=(15.0,), intensities=(0.1,), n_realisations=3),
+                        "Boxplots: standard deviation")
+    assert fig.axes[0].get_ylim()[0] == 0.0
+    assert fig.axes[0].get_ylim()[1] > tables.jobs["std_N"].max()
+
+
+ALL_FAILED = CAMPAIGN.replace("fail_speeds = [30.0]", "fail_speeds = [20.0, 30.0]\nfail_every = 1")
+
+
+def test_store_where_every_job_failed_gives_one_page_and_exit_1(tmp_path, monkeypatch):
+    monkeypatch.setenv("PANTOWIND_CAMPAIGN_EXECUTOR", EXECUTOR)
+    from pantowind.campaign import load_campaign, run_campaign
+
+    (tmp_path / "c.toml").write_text(ALL_FAILED)
+    run_campaign(load_campaign(tmp_path / "c.toml"), tmp_path / "s", n_jobs=1, progress=False)
+    r = CliRunner().invoke(main, ["report", str(tmp_path / "s")])
+    assert r.exit_code == 1, r.output
+    lines = r.output.splitlines()
+    assert lines[0] == ("error: no job of synthetic-report completed (12 failed): nothing to "
+                        "assess")
+    assert "  6 job(s): SimulationError: synthetic failure at U = 20.0 m/s" in lines
+    assert lines[-1] == (f"next: `pantowind status {tmp_path / 's'}`; mend the cause, then "
+                         f"`pantowind run {tmp_path / 'c.toml'} --out {tmp_path / 's'} "
+                         "--retry-failed`")
+    raw = (tmp_path / "s" / "report.pdf").read_bytes()
+    assert len(re.findall(rb"/Type\s*/Page\b", raw)) == 1
+    assert f"wrote {tmp_path / 's' / 'report.pdf'}" in lines
