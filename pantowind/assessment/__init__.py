@@ -18,7 +18,7 @@ from ._ensemble import (
     spread,
     wilson_interval,
 )
-from ._report import Report, report_figures, write_report
+from ._report import MIN_DENSITY_N, NoCompletedJob, Report, report_figures, write_report
 from ._settings import (
     HEAD_UPLIFT_REFERENCES,
     AssessmentSettings,
@@ -50,6 +50,8 @@ __all__ = [
     "AssessmentSettings",
     "Criterion",
     "JOB_COLUMNS",
+    "MIN_DENSITY_N",
+    "NoCompletedJob",
     "Report",
     "SUMMARY_COLUMNS",
     "campaign_tables",

@@ -429,7 +429,7 @@ def _fig_text(fig) -> str:
 
 
 def test_density_page_from_too_few_realisations_shows_the_points_and_says_so():
-    from pantowind.assessment._report import MIN_DENSITY_N
+    from pantowind.assessment import MIN_DENSITY_N
 
     store = make_store(speeds=(15.0,), intensities=(0.1, 0.2), n_realisations=2)
     tables, fig = _page(store, "Densities")
