@@ -507,10 +507,16 @@ def test_contact_loss_axis_starts_at_zero_and_says_when_there_is_none():
     for ax in fig.axes:
         assert ax.get_ylim() == (0.0, 1.0)
         assert "contact loss: 0 in every run" in [t.get_text() for t in ax.texts]
-    tables, fig = _page(make_store(speeds=(15.0,), intensities=(0.1,), n_realisations=3),
-                        "Boxplots: standard deviation")
-    assert fig.axes[0].get_ylim()[0] == 0.0
-    assert fig.axes[0].get_ylim()[1] > tables.jobs["std_N"].max()
+    # one run with some contact loss and three without: the axis stops at 0, the run is inside
+    store = make_store(speeds=(15.0,), intensities=(0.1,), n_realisations=4)
+    for job_id in list(store.results)[1:]:
+        store.results[job_id].contact_force[:] += 500.0
+    tables, fig = _page(store, "Boxplots: contact loss")
+    loss = tables.jobs["contact_loss_pct"].to_numpy()
+    assert (loss[1:] == 0).all() and loss[0] > 0
+    low, high = fig.axes[0].get_ylim()
+    assert low == 0.0 and high > loss[0]
+    assert not fig.axes[0].texts  # some contact loss: no "0 in every run"
 
 
 ALL_FAILED = CAMPAIGN.replace("fail_speeds = [30.0]", "fail_speeds = [20.0, 30.0]\nfail_every = 1")
