@@ -631,16 +631,16 @@ def _boxplots(
 
 
 def _non_negative_axis(ax, stat: str, values: np.ndarray) -> None:
-    """y from 0 for a statistic that cannot be negative (the axes share y); all zeros (no
-    contact loss at all) get a visible range and say so."""
+    """No negative y for a statistic that cannot be negative (the axes share y); all zeros (no
+    contact loss at all) get the range 0-1 and say so."""
     v = values[np.isfinite(values)]
-    top = ax.get_ylim()[1]
+    bottom, top = ax.get_ylim()
     if v.size and not np.any(v > 0):
-        top = 1.0
+        bottom, top = 0.0, 1.0
         for a in ax.figure.axes:
             a.text(0.5, 0.6, f"{STATISTIC_LABELS[stat][0]}: 0 in every run", ha="center",
                    transform=a.transAxes, color="0.3")
-    ax.set_ylim(0.0, max(top, 1e-12))
+    ax.set_ylim(max(bottom, 0.0), top)
 
 
 def _group_label(variant: str, pantograph: Any, by_variant: bool, by_pantograph: bool) -> str:
