@@ -18,9 +18,26 @@ from ._ensemble import (
     spread,
     wilson_interval,
 )
+from ._parametric import (
+    FAMILIES,
+    distribution_check,
+    exceedance_bounds,
+    parametric_assessment,
+    tolerance_factor,
+)
 from ._report import Report, report_figures, write_report
+from ._sequential import (
+    CellDecision,
+    cell_decision,
+    look_alphas,
+    look_schedule,
+    sequence_bounds,
+    sequential_binomial_verdict,
+)
 from ._settings import (
+    DEFAULT_FAMILIES,
     HEAD_UPLIFT_REFERENCES,
+    VERDICT_METHODS,
     AssessmentSettings,
     fingerprint_form,
     read_assessment_settings,
@@ -47,6 +64,19 @@ from ._verdict import (
 )
 
 __all__ = [
+    "CellDecision",
+    "DEFAULT_FAMILIES",
+    "FAMILIES",
+    "VERDICT_METHODS",
+    "cell_decision",
+    "distribution_check",
+    "exceedance_bounds",
+    "look_alphas",
+    "look_schedule",
+    "parametric_assessment",
+    "sequence_bounds",
+    "sequential_binomial_verdict",
+    "tolerance_factor",
     "AssessmentSettings",
     "Criterion",
     "JOB_COLUMNS",

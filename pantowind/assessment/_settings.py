@@ -18,8 +18,22 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..config import TableReader
+from ._parametric import FAMILIES
 
 CONFIDENCE_METHODS = ("wilson", "clopper-pearson")
+#: Verdict methods (docs/report.md, "The verdict" and "The parametric verdict").
+VERDICT_METHODS = ("binomial", "parametric")
+#: Statistics that carry a criterion (pantowind.assessment.criteria), the keys of the
+#: per-criterion tables ``[assessment.verdict_methods]`` and ``[assessment.parametric_families]``.
+CRITERION_STATISTICS = ("stat_max_N", "stat_min_N", "max_lateral_deviation_m", "max_head_uplift_m")
+#: Family of each criterion statistic for the parametric verdict, from the evidence in
+#: docs/report.md ("Family per statistic").
+DEFAULT_FAMILIES = (
+    ("stat_max_N", "lognormal"),
+    ("stat_min_N", "normal"),
+    ("max_lateral_deviation_m", "gumbel"),
+    ("max_head_uplift_m", "gumbel"),
+)
 #: What the head uplift is measured from (docs/report.md, "Head uplift"): the head's static
 #: contact position at the run's start; the contact-wire height at the same x of the catenary
 #: without pantograph and without wind; the same under the run's mean wind.
@@ -47,6 +61,13 @@ class AssessmentSettings:
         for the verdict "acceptable" [-] (docs/report.md, "The verdict").
     verdict_confidence_level : confidence of each one-sided Clopper-Pearson bound the verdict
         rests on [-].
+    verdict_method : ``"binomial"`` (the distribution-free rule) or ``"parametric"`` (tolerance
+        bound under a fitted family, docs/report.md) for every criterion.
+    verdict_methods : per-criterion overrides, ``((statistic, method), ...)``.
+    parametric_families : family per criterion statistic, ``((statistic, family), ...)``, one of
+        ``pantowind.assessment.FAMILIES``; statistics not named use :data:`DEFAULT_FAMILIES`.
+    distribution_check_level : significance of the distribution check that guards the parametric
+        verdict; a cell whose realisations it rejects falls back to the binomial rule [-].
     head_uplift_reference : what ``max_head_uplift_m`` is measured from, one of
         :data:`HEAD_UPLIFT_REFERENCES` (default ``"contact_wire_at_rest"``: the contact-wire
         height of the catenary without pantograph and without wind at the head's x, the static
@@ -66,6 +87,18 @@ class AssessmentSettings:
     verdict_allowed_share: float = 0.05
     verdict_confidence_level: float = 0.95
     head_uplift_reference: str = "contact_wire_at_rest"
+    verdict_method: str = "binomial"
+    verdict_methods: tuple[tuple[str, str], ...] = ()
+    parametric_families: tuple[tuple[str, str], ...] = ()
+    distribution_check_level: float = 0.05
+
+    def method_for(self, statistic: str) -> str:
+        """The verdict method of the criterion on ``statistic``."""
+        return dict(self.verdict_methods).get(statistic, self.verdict_method)
+
+    def family_for(self, statistic: str) -> str:
+        """The parametric family of ``statistic`` ("" when it has none)."""
+        return {**dict(DEFAULT_FAMILIES), **dict(self.parametric_families)}.get(statistic, "")
 
     def mean_target_N(self, train_speed_kmh: float) -> float:
         """EN 50367 target mean contact force [N] at ``train_speed_kmh`` [km/h]."""
@@ -99,6 +132,11 @@ def read_assessment_settings(reader: TableReader) -> AssessmentSettings:
                                   minimum=0.5, exclusive_maximum=1.0)
     reference = reader.string("head_uplift_reference", d.head_uplift_reference,
                               choices=HEAD_UPLIFT_REFERENCES)
+    v_method = reader.string("verdict_method", d.verdict_method, choices=VERDICT_METHODS)
+    methods = _per_criterion(reader, "verdict_methods", VERDICT_METHODS)
+    families = _per_criterion(reader, "parametric_families", FAMILIES)
+    check_level = reader.number("distribution_check_level", d.distribution_check_level,
+                                positive=True, exclusive_maximum=0.5)
     if (
         isinstance(stat_min, float)
         and isinstance(stat_max, float)
@@ -123,7 +161,29 @@ def read_assessment_settings(reader: TableReader) -> AssessmentSettings:
         verdict_allowed_share=allowed,
         verdict_confidence_level=verdict_level,
         head_uplift_reference=reference,
+        verdict_method=v_method,
+        verdict_methods=methods,
+        parametric_families=families,
+        distribution_check_level=check_level,
     )
+
+
+def _per_criterion(reader: TableReader, name: str, choices: tuple[str, ...]
+                   ) -> tuple[tuple[str, str], ...]:
+    """A sub-table ``{criterion statistic = choice}`` as sorted pairs (problems recorded)."""
+    if not reader.has(name):
+        reader.ignore(name)
+        return ()
+    table = reader.table(name)
+    out = []
+    for key in table.data:
+        if key not in CRITERION_STATISTICS:
+            table.ignore(key)
+            table.error(key, f"expected a criterion statistic, one of "
+                             f"{', '.join(map(repr, CRITERION_STATISTICS))}")
+            continue
+        out.append((key, table.string(key, choices=choices)))
+    return tuple(sorted(out))
 
 
 #: Settings that go into a campaign's fingerprint only when they differ from their default: the
@@ -134,6 +194,10 @@ REPORT_ONLY_DEFAULTS = {
     "verdict_allowed_share": AssessmentSettings.verdict_allowed_share,
     "verdict_confidence_level": AssessmentSettings.verdict_confidence_level,
     "head_uplift_reference": AssessmentSettings.head_uplift_reference,
+    "verdict_method": AssessmentSettings.verdict_method,
+    "verdict_methods": AssessmentSettings.verdict_methods,
+    "parametric_families": AssessmentSettings.parametric_families,
+    "distribution_check_level": AssessmentSettings.distribution_check_level,
 }
 
 
