@@ -236,18 +236,14 @@ def verdict_pages(tables: CampaignTables) -> Iterator[tuple[str, Figure]]:
         rows, colours = [], []
         for variant in dict.fromkeys(g["variant"]):
             by = g[g["variant"] == variant].set_index("statistic")
-            row = [f"{u:g}", f"{100 * i:g}", textwrap.fill(str(variant), 24)]
+            row = [f"{u:g}", f"{100 * i:g}", _variant_cell_text(variant, by)]
             if multi_p:
                 row.insert(2, "-" if pd.isna(p) else str(p))
             cols = []
             for c in crits:
                 r = by.loc[c.statistic]
                 v = str(r["verdict"])
-                n = int(r["n"])
-                text = v if n == 0 else (
-                    f"{v}\n{int(r['n_exceed'])}/{n} "
-                    f"[{_pct(r['verdict_share_low'])}, {_pct(r['verdict_share_high'])}] %")
-                row.append(text)
+                row.append(_verdict_cell_text(r))
                 cols.append(_VERDICT_COLOURS.get(v, "white"))
             rows.append(row)
             colours.append(["white"] * (len(row) - len(crits)) + cols)
@@ -267,20 +263,7 @@ def verdict_pages(tables: CampaignTables) -> Iterator[tuple[str, Figure]]:
         (0.96 - 0.23 - (0.05 if multi_p else 0)) / len(crits)] * len(crits)
     pages = _pack_blocks(blocks, VERDICT_ROWS_PER_PAGE)
     n_pages = len(pages)
-    from ._verdict import realisations_to_accept
-
-    n_accept = realisations_to_accept(s.verdict_allowed_share, s.verdict_confidence_level)
-    rule = (
-        f"Verdict per (U, I, variant) and criterion, from the k of n realisations violating it: "
-        f"'acceptable' when the one-sided {100 * s.verdict_confidence_level:g} % "
-        f"Clopper-Pearson upper bound of the violating share is <= "
-        f"{100 * s.verdict_allowed_share:g} %, 'not acceptable' when the lower bound is > "
-        f"{100 * s.verdict_allowed_share:g} %, else 'undecided' (at least {n_accept} "
-        "realisations without a violation are needed for 'acceptable'). Cells: verdict, k/n "
-        "[lower, upper bound] %. 'every variant': robust = the same verdict under every "
-        "variant, else the variants whose verdict differs from the default's. "
-        f"Head uplift measured from: {_uplift_reference_text(s)}."
-    )
+    rule = verdict_rule_text(tables)
     for k in range(n_pages):
         title = "Verdict" + (f" ({k + 1}/{n_pages})" if n_pages > 1 else "")
         fig = _figure(title + ": acceptable / not acceptable / undecided, and on what it rests")
@@ -303,6 +286,86 @@ def verdict_pages(tables: CampaignTables) -> Iterator[tuple[str, Figure]]:
             _no_data(ax, "no criteria")
         fig.text(0.03, 0.13, textwrap.fill(rule, 165), va="top", ha="left", fontsize=8)
         yield title, fig
+
+
+def _verdict_cell_text(r: pd.Series) -> str:
+    """Verdict, method, k/n with the binomial bounds, and the parametric exceedance
+    probability with its bounds beside it (where a family was fitted)."""
+    v, n = str(r["verdict"]), int(r["n"])
+    if n == 0:
+        return v
+    method = str(r.get("verdict_method", "binomial"))
+    if isinstance(r.get("verdict_fallback"), str) and r["verdict_fallback"]:
+        method += " (fallback)"
+    lines = [f"{v} [{method}]",
+             f"{int(r['n_exceed'])}/{n} [{_pct(r['verdict_share_low'])}, "
+             f"{_pct(r['verdict_share_high'])}] %"]
+    fam = r.get("parametric_family")
+    if isinstance(fam, str) and fam and np.isfinite(r.get("parametric_exceedance_probability")):
+        lines.append(f"{fam} {_pct_small(r['parametric_exceedance_probability'])} "
+                     f"[{_pct_small(r['parametric_p_low'])}, "
+                     f"{_pct_small(r['parametric_p_high'])}] %")
+    return "\n".join(lines)
+
+
+def _pct_small(x: float) -> str:
+    if not np.isfinite(x):
+        return "-"
+    return f"{100 * x:.2g}" if 100 * x < 0.1 else f"{100 * x:.1f}"
+
+
+def _variant_cell_text(variant: Any, by: pd.DataFrame) -> str:
+    """The variant's name, and for a sequential cell where it stopped."""
+    text = textwrap.fill(str(variant), 24)
+    reason = by["stop_reason"].iloc[0] if "stop_reason" in by else None
+    if isinstance(reason, str) and reason != "fixed":
+        text += f"\nn = {int(by['n_used'].iloc[0])}, {reason}"
+    return text
+
+
+def verdict_rule_text(tables: CampaignTables) -> str:
+    """The verdict page's statement of the methods, the rule and the bounds used."""
+    from ._sequential import look_alphas, look_schedule
+    from ._verdict import realisations_to_accept
+
+    s = tables.settings
+    a, c = 100 * s.verdict_allowed_share, 100 * s.verdict_confidence_level
+    methods = {x.statistic: s.method_for(x.statistic) for x in criteria(s)}
+    par = [f"{_SHORT[k]}: {s.family_for(k) or 'no family, binomial'}"
+           for k, m in methods.items() if m == "parametric"]
+    if tables.sequential is None:
+        n_accept = realisations_to_accept(s.verdict_allowed_share, s.verdict_confidence_level)
+        binomial = (f"binomial rule (fixed n): 'acceptable' when the one-sided {c:g} % "
+                    f"Clopper-Pearson upper bound of the violating share k/n is <= {a:g} %, "
+                    f"'not acceptable' when its lower bound is > {a:g} %, else 'undecided' "
+                    f"(at least {n_accept} realisations without a violation for 'acceptable')")
+        parametric = (f"parametric rule (fixed n): 'acceptable' when the one-sided "
+                      f"({100 - a:g} %, {c:g} %) tolerance bound of the fitted family is on the "
+                      f"safe side of the limit, 'not acceptable' when the {c:g} % lower bound of "
+                      f"its exceedance probability is > {a:g} %")
+    else:
+        lo, hi = tables.sequential
+        looks = look_schedule(lo, hi)
+        first = look_alphas(looks, 1.0 - s.verdict_confidence_level)[0]
+        binomial = (f"sequential campaign, looks at n = {', '.join(map(str, looks))}; cells stop "
+                    f"at the first look where every criterion is decided. Binomial rule: a "
+                    f"{c:g} % one-sided confidence sequence (Robbins' mixture, uniform prior) "
+                    f"for the violating share, 'acceptable' when its upper bound is below "
+                    f"{a:g} %, 'not acceptable' when its lower bound is above")
+        parametric = (f"parametric rule: the tolerance bound and exceedance bounds at each "
+                      f"look's spent error (Pocock-type spending of {100 - c:g} %, "
+                      f"{100 * first:.2g} % at n = {looks[0]})")
+    text = f"Verdict per (U, I, variant) and criterion. {binomial}."
+    if par:
+        text += (f" {parametric}; families: {', '.join(par)}; a cell whose realisations the "
+                 f"distribution check rejects (p < {s.distribution_check_level:g}: Shapiro-Wilk, "
+                 f"Gumbel probability-plot correlation) falls back to the binomial rule, "
+                 f"marked '(fallback)'.")
+    return text + (
+        " Cells: verdict [method], k/n [lower, upper binomial bound] %, and the fitted "
+        "family's exceedance probability [lower, upper bound] %. 'every variant': robust = the "
+        "same verdict under every variant, else the variants whose verdict differs from the "
+        f"default's. Head uplift measured from: {_uplift_reference_text(s)}.")
 
 
 def _pack_blocks(blocks: list[tuple[list, list]], per_page: int) -> list[tuple[list, list]]:

@@ -34,39 +34,34 @@ NO_DATA = "no data"
 DECIDED = "decided"
 MAXIMUM_REACHED = "maximum reached"
 RUNNING = "running"
-#: Growth factor of the look schedule.
-LOOK_GROWTH = 1.25
 
 
 # ---------------------------------------------------------------- binomial confidence sequence
-def log_mixture_below(k: int, n: int, share: float) -> float:
+def log_mixture_below(k, n, share):
     """log of Robbins' mixture martingale for "the violating share is below ``share``": the
     likelihood of k violations in n under a share q, uniform on [0, share], over that under
-    ``share``. A supermartingale (mean <= 1) under every true share >= ``share``."""
-    if n == 0:
-        return 0.0
+    ``share``. A supermartingale (mean <= 1) under every true share >= ``share``. Arrays
+    broadcast; n = 0 gives 0."""
+    k, n, share = np.asarray(k, float), np.asarray(n, float), np.asarray(share, float)
     a, b = k + 1.0, n - k + 1.0
-    log_int = special.betaln(a, b) + _log_betainc(a, b, share) - math.log(share)
+    with np.errstate(divide="ignore"):
+        log_int = special.betaln(a, b) + np.log(special.betainc(a, b, share)) - np.log(share)
     return log_int - _log_lik(k, n, share)
 
 
-def log_mixture_above(k: int, n: int, share: float) -> float:
+def log_mixture_above(k, n, share):
     """The same for "the violating share is above ``share``" (q uniform on [share, 1]); a
     supermartingale under every true share <= ``share``."""
-    if n == 0:
-        return 0.0
+    k, n, share = np.asarray(k, float), np.asarray(n, float), np.asarray(share, float)
     a, b = k + 1.0, n - k + 1.0
-    log_int = special.betaln(a, b) + _log_betainc(b, a, 1.0 - share) - math.log1p(-share)
+    with np.errstate(divide="ignore"):
+        log_int = (special.betaln(a, b) + np.log(special.betainc(b, a, 1.0 - share))
+                   - np.log1p(-share))
     return log_int - _log_lik(k, n, share)
 
 
-def _log_lik(k: int, n: int, p: float) -> float:
-    return (k * math.log(p) if k else 0.0) + ((n - k) * math.log1p(-p) if n - k else 0.0)
-
-
-def _log_betainc(a: float, b: float, x: float) -> float:
-    v = float(special.betainc(a, b, x))
-    return math.log(v) if v > 0 else -math.inf
+def _log_lik(k, n, p):
+    return k * np.log(p) + (n - k) * np.log1p(-p)
 
 
 def sequence_bounds(k: int, n: int, alpha: float) -> tuple[float, float]:
@@ -79,11 +74,11 @@ def sequence_bounds(k: int, n: int, alpha: float) -> tuple[float, float]:
     eps = 1e-12
     hi = 1.0
     if log_mixture_below(k, n, 1.0 - eps) >= c:
-        hi = optimize.brentq(lambda p: log_mixture_below(k, n, p) - c, eps, 1.0 - eps,
+        hi = optimize.brentq(lambda p: float(log_mixture_below(k, n, p)) - c, eps, 1.0 - eps,
                              xtol=1e-12)
     lo = 0.0
     if log_mixture_above(k, n, eps) >= c:
-        lo = optimize.brentq(lambda p: log_mixture_above(k, n, p) - c, eps, 1.0 - eps,
+        lo = optimize.brentq(lambda p: float(log_mixture_above(k, n, p)) - c, eps, 1.0 - eps,
                              xtol=1e-12)
     return float(lo), float(hi)
 
@@ -103,18 +98,14 @@ def sequential_binomial_verdict(k: int, n: int, allowed_share: float, alpha: flo
 
 # ---------------------------------------------------------------- looks and spending
 def look_schedule(min_realisations: int, max_realisations: int) -> tuple[int, ...]:
-    """Realisation counts at which a sequential cell is looked at: ``min_realisations``, then
-    each previous look times :data:`LOOK_GROWTH` (rounded up, at least one more), and
-    ``max_realisations`` last. ``(max,)`` when min >= max."""
+    """Realisation counts at which a sequential cell is looked at: every ``min_realisations``
+    (min, 2 min, ...) and ``max_realisations`` last; ``(max,)`` when min >= max."""
     lo, hi = int(min_realisations), int(max_realisations)
     if lo < 1 or hi < 1:
         raise ValueError(f"expected min and max realisations >= 1, got {lo}, {hi}")
     if lo >= hi:
         return (hi,)
-    looks = [lo]
-    while looks[-1] < hi:
-        looks.append(min(hi, max(looks[-1] + 1, math.ceil(LOOK_GROWTH * looks[-1]))))
-    return tuple(looks)
+    return (*range(lo, hi, lo), hi)
 
 
 def spending(t: float, alpha: float) -> float:
@@ -132,12 +123,14 @@ def look_alphas(looks: Sequence[int], alpha: float) -> tuple[float, ...]:
 
 # ---------------------------------------------------------------- one criterion at one look
 def criterion_row(values: np.ndarray, crit: Criterion, settings: AssessmentSettings,
-                  alpha_binomial: float, alpha_parametric: float, sequential: bool) -> dict:
+                  alpha_binomial: float, alpha_parametric: float, sequential: bool,
+                  bounds: bool = True) -> dict:
     """Verdict and bounds of one criterion on ``values`` (one pantograph, one prefix).
 
     ``sequential`` picks the confidence sequence for the binomial rule (else the fixed-n
     one-sided Clopper-Pearson rule); ``alpha_parametric`` is the error of the tolerance rule at
-    this look. Keys: see :data:`ROW_KEYS`.
+    this look. Keys: see :data:`ROW_KEYS`. ``bounds=False`` leaves the confidence(-sequence)
+    bounds of the shares NaN (the verdict is the same; the validity study uses it for speed).
     """
     from ._verdict import verdict as fixed_verdict
 
@@ -145,8 +138,9 @@ def criterion_row(values: np.ndarray, crit: Criterion, settings: AssessmentSetti
     v = v[np.isfinite(v)]
     n, k = int(v.size), int(np.count_nonzero(crit.violated(v)))
     a = settings.verdict_allowed_share
+    nan = float("nan")
     if sequential:
-        low, high = sequence_bounds(k, n, alpha_binomial)
+        low, high = sequence_bounds(k, n, alpha_binomial) if bounds else (nan, nan)
         b_verdict = sequential_binomial_verdict(k, n, a, alpha_binomial)
     else:
         fv = fixed_verdict(k, n, a, 1.0 - alpha_binomial)
@@ -158,7 +152,8 @@ def criterion_row(values: np.ndarray, crit: Criterion, settings: AssessmentSetti
     family = settings.family_for(crit.statistic)
     par = None
     if family:
-        par = parametric_assessment(v, crit.limit, crit.kind, family, a, alpha_parametric)
+        par = parametric_assessment(v, crit.limit, crit.kind, family, a, alpha_parametric,
+                                    bounds=bounds)
         row.update(family=family, alpha_parametric=alpha_parametric,
                    **{key: par[key] for key in PARAMETRIC_KEYS})
     else:

@@ -13,6 +13,7 @@ import pandas as pd
 
 from ..errors import ConfigError
 from ._ensemble import criteria, exceedance, spread
+from ._sequential import CellDecision, cell_decision, prefix_rows
 from ._settings import AssessmentSettings
 from ._statistics import STATISTIC_KEYS, run_statistics
 from ._verdict import VERDICT_COLUMNS, add_verdicts
@@ -93,6 +94,10 @@ class CampaignTables:
     settings: AssessmentSettings
     problems: dict[str, str] = field(default_factory=dict)  # job_id -> why it has no statistics
     train_speed_mps: float | None = None
+    #: (min, max) realisations of a sequential campaign (``[stopping] rule = "verdict"``), else None
+    sequential: tuple[int, int] | None = None
+    #: per (U, I, variant): the verdict rows and the prefix they use (see :func:`cell_decisions`)
+    decisions: dict[tuple, CellDecision] = field(default_factory=dict)
 
 
 def store_campaign(store: Any) -> tuple[Any, str]:
@@ -207,11 +212,69 @@ def collect(
         kind="stable",
         na_position="first",
     ).drop(columns="_v").reset_index(drop=True)
-    summary = _summary(jobs_df, settings, list(order))
+    sequential = sequential_limits(store)
+    decisions = cell_decisions(jobs_df, settings, sequential)
+    if sequential is not None:
+        jobs_df[USED_COLUMN] = _used(jobs_df, decisions)
+    summary = _summary(jobs_df, settings, list(order), decisions)
     speed = train_speed_of(store, jobs_df)
     if speed is not None:
         add_mean_reference(summary, settings, 3.6 * speed)
-    return CampaignTables(jobs_df, summary, settings, problems, speed)
+    return CampaignTables(jobs_df, summary, settings, problems, speed, sequential, decisions)
+
+
+#: Column of the jobs table of a sequential campaign: the job is in its cell's verdict prefix.
+USED_COLUMN = "used_for_verdict"
+_CELL = ["wind_speed_mps", "turbulence_intensity", "variant"]
+
+
+def sequential_limits(store: Any) -> tuple[int, int] | None:
+    """``(min_realisations, max_realisations)`` when the store's campaign stops its cells on the
+    verdict (``campaign.stopping.rule == "verdict"``; max = ``campaign.axes.realisations``), else
+    None (a fixed campaign)."""
+    campaign = store_campaign(store)[0]
+    stopping = getattr(campaign, "stopping", None)
+    if stopping is None or getattr(stopping, "rule", "none") != "verdict":
+        return None
+    return int(stopping.min_realisations), int(campaign.axes.realisations)
+
+
+def cell_statistics(done: pd.DataFrame, contiguous: bool) -> list[list[dict]]:
+    """Per realisation (in order), one dict of criterion statistics per pantograph, from the done
+    rows of one cell; ``contiguous``: only the prefix 0, 1, ... without a gap."""
+    keys = [c.statistic for c in criteria(AssessmentSettings())]
+    out: list[list[dict]] = []
+    for r, g in done.sort_values(["realisation", "pantograph"]).groupby("realisation", sort=True):
+        if contiguous and r != len(out):
+            break
+        out.append([{k: float(v) for k, v in zip(keys, row, strict=True)}
+                    for row in g[keys].itertuples(index=False)])
+    return out
+
+
+def cell_decisions(jobs_df: pd.DataFrame, settings: AssessmentSettings,
+                   sequential: tuple[int, int] | None) -> dict[tuple, CellDecision]:
+    """The verdict rows of every cell with a done job. Sequential: :func:`cell_decision` over the
+    contiguous prefix of done realisations. Fixed: every done realisation at once, the fixed-n
+    rules at error ``1 - verdict_confidence_level`` (stop_reason ``"fixed"``)."""
+    done = jobs_df[jobs_df["status"] == "done"]
+    alpha = 1.0 - settings.verdict_confidence_level
+    out = {}
+    for key, g in done.groupby(_CELL, sort=False):
+        stats = cell_statistics(g, contiguous=sequential is not None)
+        if sequential is None:
+            rows = prefix_rows(stats, len(stats), settings, alpha, sequential=False)
+            out[key] = CellDecision(len(stats), "fixed", rows)
+        else:
+            out[key] = cell_decision(stats, settings, min_realisations=sequential[0],
+                                     max_realisations=sequential[1])
+    return out
+
+
+def _used(jobs_df: pd.DataFrame, decisions: dict[tuple, CellDecision]) -> pd.Series:
+    n_used = jobs_df[_CELL].apply(lambda r: decisions[tuple(r)].n_used
+                                  if tuple(r) in decisions else 0, axis=1)
+    return (jobs_df["status"] == "done") & (jobs_df["realisation"].astype(float) < n_used)
 
 
 def campaign_tables(
@@ -251,7 +314,8 @@ def variant_names(store: Any, jobs_df: pd.DataFrame | None = None) -> list[str]:
 
 
 def _summary(
-    jobs_df: pd.DataFrame, settings: AssessmentSettings, variants: list[str] | None = None
+    jobs_df: pd.DataFrame, settings: AssessmentSettings, variants: list[str] | None = None,
+    decisions: dict[tuple, CellDecision] | None = None,
 ) -> pd.DataFrame:
     crits = {c.statistic: c for c in criteria(settings)}
     level, method = settings.confidence_level, settings.confidence_method
@@ -275,6 +339,8 @@ def _summary(
             & (jobs_df["variant"] == variant)
             & (jobs_df["status"] == "done")
         ]
+        if USED_COLUMN in done:
+            done = done[done[USED_COLUMN]]
         pantographs = sorted(done["pantograph"].dropna().unique().tolist()) or [pd.NA]
         for p in pantographs:
             sel = done[done["pantograph"] == p] if p is not pd.NA else done.iloc[0:0]
@@ -308,7 +374,7 @@ def _summary(
     summary = pd.DataFrame(out, columns=base)
     summary["pantograph"] = summary["pantograph"].astype("Int64")
     summary["n_exceed"] = summary["n_exceed"].astype("Int64")
-    return add_verdicts(summary, settings, DEFAULT_VARIANT)
+    return add_verdicts(summary, settings, DEFAULT_VARIANT, decisions)
 
 
 def add_mean_reference(

@@ -27,7 +27,35 @@ VERDICT_COLUMNS = (
     "verdict_share_high",
     "verdict",
     "verdict_robustness",
+    "verdict_method",
+    "n_used",
+    "stop_reason",
+    "verdict_fallback",
+    "parametric_family",
+    "parametric_exceedance_probability",
+    "parametric_p_low",
+    "parametric_p_high",
+    "parametric_alpha",
+    "tolerance_bound",
 )
+#: Numeric verdict columns (the others hold text).
+_NUMERIC = ("verdict_allowed_share", "verdict_confidence_level", "verdict_share_low",
+            "verdict_share_high", "n_used", "parametric_exceedance_probability",
+            "parametric_p_low", "parametric_p_high", "parametric_alpha", "tolerance_bound")
+#: Summary column <- key of a :class:`pantowind.assessment.CellDecision` row.
+_FROM_ROW = {
+    "verdict_share_low": "share_low",
+    "verdict_share_high": "share_high",
+    "verdict": "verdict",
+    "verdict_method": "verdict_method",
+    "verdict_fallback": "fallback",
+    "parametric_family": "family",
+    "parametric_exceedance_probability": "p_fit",
+    "parametric_p_low": "p_low",
+    "parametric_p_high": "p_high",
+    "parametric_alpha": "alpha_parametric",
+    "tolerance_bound": "tolerance_bound",
+}
 
 
 def share_bounds(k: int, n: int, level: float) -> tuple[float, float]:
@@ -83,32 +111,54 @@ def robustness(verdicts: dict[str, str], default: str = "default") -> str:
 
 
 def add_verdicts(summary: pd.DataFrame, settings: AssessmentSettings,
-                 default: str = "default") -> pd.DataFrame:
+                 default: str = "default", decisions: dict | None = None) -> pd.DataFrame:
     """``summary`` (the campaign summary table) with :data:`VERDICT_COLUMNS` filled for every
-    criterion row (those with a ``limit``); returned as a new frame."""
+    criterion row (those with a ``limit``); returned as a new frame.
+
+    ``decisions`` maps ``(U, I, variant)`` to the cell's
+    :class:`pantowind.assessment.CellDecision` (:func:`pantowind.assessment.collect` makes them:
+    the sequential or the fixed rule, binomial or parametric); a cell not in it gets the fixed
+    binomial rule from its ``n`` and ``n_exceed``."""
     out = summary.copy()
-    nan = float("nan")
-    for col in VERDICT_COLUMNS[:4]:
-        out[col] = nan
-    for col in VERDICT_COLUMNS[4:]:
-        out[col] = pd.Series([pd.NA] * len(out), dtype="object", index=out.index)
+    for col in VERDICT_COLUMNS:
+        out[col] = (float("nan") if col in _NUMERIC
+                    else pd.Series([pd.NA] * len(out), dtype="object", index=out.index))
     crit = out["limit"].notna()
     share, level = settings.verdict_allowed_share, settings.verdict_confidence_level
+    rows = _decision_rows(decisions or {})
     for idx in out.index[crit]:
         n = int(out.at[idx, "n"])
         k = int(out.at[idx, "n_exceed"]) if n else 0
-        v = verdict(k, n, share, level)
         out.at[idx, "verdict_allowed_share"] = share
         out.at[idx, "verdict_confidence_level"] = level
-        out.at[idx, "verdict_share_low"] = v["low"]
-        out.at[idx, "verdict_share_high"] = v["high"]
-        out.at[idx, "verdict"] = v["verdict"]
+        cell = tuple(out.loc[idx, ["wind_speed_mps", "turbulence_intensity", "variant"]])
+        got = rows.get((*cell, out.at[idx, "pantograph"], out.at[idx, "statistic"]))
+        if got is None:
+            v = verdict(k, n, share, level)
+            out.at[idx, "verdict_share_low"] = v["low"]
+            out.at[idx, "verdict_share_high"] = v["high"]
+            out.at[idx, "verdict"] = v["verdict"]
+            out.at[idx, "verdict_method"] = "binomial"
+            out.at[idx, "n_used"] = n
+            out.at[idx, "stop_reason"] = "fixed"
+            continue
+        row, decision = got
+        for col, key in _FROM_ROW.items():
+            out.at[idx, col] = row[key]
+        out.at[idx, "n_used"] = decision.n_used
+        out.at[idx, "stop_reason"] = decision.stop_reason
     keys = ["wind_speed_mps", "turbulence_intensity", "pantograph", "statistic"]
     rows = out[crit]
     for _, g in rows.groupby(keys, sort=False, dropna=False):
         r = robustness(dict(zip(g["variant"], g["verdict"], strict=True)), default)
         out.loc[g.index, "verdict_robustness"] = r
     return out
+
+
+def _decision_rows(decisions: dict) -> dict:
+    """(U, I, variant, pantograph, statistic) -> (row, decision)."""
+    return {(*cell, row["pantograph"], row["statistic"]): (row, d)
+            for cell, d in decisions.items() for row in d.rows}
 
 
 def verdicts(summary: pd.DataFrame, settings: AssessmentSettings | None = None) -> pd.DataFrame:
