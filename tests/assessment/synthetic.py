@@ -111,6 +111,39 @@ def random_run(
 class FakeCampaign:
     name: str = "fake-campaign"
     assessment: object = None
+    stopping: object = None  # a FakeStopping for a sequential campaign
+    axes: object = None  # a FakeAxes (its ``realisations`` is the maximum per cell)
+
+
+@dataclass(frozen=True)
+class FakeStopping:
+    rule: str = "verdict"
+    min_realisations: int = 10
+
+
+@dataclass(frozen=True)
+class FakeAxes:
+    realisations: int = 200
+
+
+def statistics_store(values: dict, *, campaign: FakeCampaign | None = None) -> FakeStore:
+    """A store of stored statistics only (no histories): ``values[(U, I)]`` is a list, one per
+    realisation, of dicts of criterion statistics (one pantograph); the other statistics are
+    filled with plain numbers."""
+    from pantowind.assessment import HEAD_UPLIFT_REFERENCES, STATISTIC_KEYS
+
+    rows, stats = [], {}
+    for (u, i), per_r in values.items():
+        for r, crit_values in enumerate(per_r):
+            job_id = f"U{u:g}-I{i:g}-r{r:03d}"
+            rows.append(dict(job_id=job_id, wind_speed_mps=u, turbulence_intensity=i,
+                             realisation=r, seed=1000 + len(rows), status="done", error=""))
+            s = {k: 1.0 for k in STATISTIC_KEYS}
+            s.update(crit_values)
+            for ref in HEAD_UPLIFT_REFERENCES:
+                s[f"max_head_uplift_{ref}_m"] = s["max_head_uplift_m"]
+            stats[job_id] = [{"pantograph": 0, **s}]
+    return FakeStore(pd.DataFrame(rows), {}, stats, campaign=campaign or FakeCampaign())
 
 
 @dataclass
