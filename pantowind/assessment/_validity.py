@@ -3,8 +3,9 @@ verdict rules"): the share of wrong verdicts and the realisations used, for the 
 and for "peeking" at the fixed-n rules at the same looks.
 
 Every replication is one cell with one criterion. A verdict is wrong when it is "acceptable" while
-the true exceedance probability is >= the allowed share, or "not acceptable" while it is <= the
-allowed share (at the allowed share itself both are wrong). The verdicts come from
+the true exceedance probability p is above the allowed share a, or "not acceptable" while p <= a.
+At p = a the share of "acceptable" verdicts is also reported: it is the limit of the error of
+"acceptable" as p comes down to a. The verdicts come from
 :func:`pantowind.assessment._sequential.criterion_row`, the function :func:`cell_decision` uses.
 """
 
@@ -45,12 +46,15 @@ class StudyResult:
     @property
     def wrong(self) -> np.ndarray:
         a, p = self.allowed_share, self.p_true
-        return ((self.verdicts == ACCEPTABLE) & (p >= a)) | (
+        return ((self.verdicts == ACCEPTABLE) & (p > a)) | (
             (self.verdicts == NOT_ACCEPTABLE) & (p <= a))
 
     def summary(self) -> dict:
         n = self.n_used
-        return dict(wrong=float(self.wrong.mean()), mean_n=float(n.mean()),
+        return dict(wrong=float(self.wrong.mean()),
+                    acceptable=float((self.verdicts == ACCEPTABLE).mean()),
+                    not_acceptable=float((self.verdicts == NOT_ACCEPTABLE).mean()),
+                    mean_n=float(n.mean()),
                     p95_n=float(np.percentile(n, 95)),
                     decided=float(np.isin(self.verdicts, (ACCEPTABLE, NOT_ACCEPTABLE)).mean()))
 

@@ -210,7 +210,10 @@ def test_distribution_check_rejection_falls_back_to_binomial():
 def test_sequential_binomial_error_rate_at_most_alpha(p):
     reps = 4000
     r = bernoulli_study(p, reps, "sequential", AssessmentSettings(), seed=1)
-    assert r.summary()["wrong"] <= _upper(reps)
+    m = r.summary()
+    assert m["wrong"] <= _upper(reps)
+    if p == 0.05:  # the error of "acceptable" as p comes down to the allowed share
+        assert m["acceptable"] <= _upper(reps)
 
 
 def test_peeking_at_the_fixed_binomial_rule_inflates_the_error():
@@ -223,13 +226,15 @@ def test_peeking_at_the_fixed_binomial_rule_inflates_the_error():
 def test_sequential_parametric_error_rate_at_most_alpha(dist):
     reps = 2000
     r = parametric_study(dist, 0.05, reps, "sequential", AssessmentSettings(), seed=2)
-    assert r.summary()["wrong"] <= _upper(reps)
+    m = r.summary()
+    assert m["wrong"] <= _upper(reps) and m["acceptable"] <= _upper(reps)
 
 
 def test_peeking_at_the_fixed_tolerance_rule_inflates_the_error():
     reps = 2000
     r = parametric_study("normal", 0.05, reps, "peeking", AssessmentSettings(), seed=2)
-    assert r.summary()["wrong"] > _upper(reps)
+    m = r.summary()
+    assert m["wrong"] > _upper(reps) and m["acceptable"] > _upper(reps)
 
 
 # ---------------------------------------------------------------- settings
