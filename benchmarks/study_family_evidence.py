@@ -7,7 +7,7 @@ Per statistic: the within-cell skewness (bias-corrected G1: median and range ove
 share of cells where Shapiro-Wilk (normal scale, log scale) and the probability-plot correlation
 tests (normal, lognormal, Gumbel) reject at 5 %, and Fisher's combination of each test's cell
 p-values (independent cells). A family is supported when its Fisher p is >= 0.05; the choice is
-the supported family with the largest Fisher p.
+the first supported one of normal, lognormal, Gumbel (the simplest that the data do not reject).
 
     .venv/bin/python benchmarks/study_family_evidence.py
 """
@@ -80,7 +80,7 @@ def main() -> None:
             rej = np.nanmean(np.asarray(p) < 0.05) if np.isfinite(p).any() else np.nan
             cols.append(f"{rej:.2f} / {fish[fam]:.3g}")
         supported = {f: v for f, v in fish.items() if np.isfinite(v) and v >= 0.05}
-        choice = max(supported, key=supported.get) if supported else "none (binomial)"
+        choice = next(iter(supported), "none (binomial)")
         print(f"| {stat} | {np.median(skew):+.2f} ({skew.min():+.2f} to {skew.max():+.2f}) | "
               f"{np.mean(sw < 0.05):.2f} | {np.nanmean(swl < 0.05):.2f} | {' | '.join(cols)} | "
               f"{choice} |")

@@ -284,7 +284,7 @@ def verdict_pages(tables: CampaignTables) -> Iterator[tuple[str, Figure]]:
                 cell.set_height(units[r - 1] if r > 0 else 1.0)  # the bbox scales them
         else:
             _no_data(ax, "no criteria")
-        fig.text(0.03, 0.13, textwrap.fill(rule, 165), va="top", ha="left", fontsize=8)
+        fig.text(0.03, 0.15, textwrap.fill(rule, 200), va="top", ha="left", fontsize=7)
         yield title, fig
 
 
@@ -311,6 +311,8 @@ def _verdict_cell_text(r: pd.Series) -> str:
 def _pct_small(x: float) -> str:
     if not np.isfinite(x):
         return "-"
+    if 100 * x < 1e-6:
+        return "<1e-6"
     return f"{100 * x:.2g}" if 100 * x < 0.1 else f"{100 * x:.1f}"
 
 
@@ -335,11 +337,11 @@ def verdict_rule_text(tables: CampaignTables) -> str:
            for k, m in methods.items() if m == "parametric"]
     if tables.sequential is None:
         n_accept = realisations_to_accept(s.verdict_allowed_share, s.verdict_confidence_level)
-        binomial = (f"binomial rule (fixed n): 'acceptable' when the one-sided {c:g} % "
+        binomial = (f"Binomial rule (fixed n): 'acceptable' when the one-sided {c:g} % "
                     f"Clopper-Pearson upper bound of the violating share k/n is <= {a:g} %, "
                     f"'not acceptable' when its lower bound is > {a:g} %, else 'undecided' "
                     f"(at least {n_accept} realisations without a violation for 'acceptable')")
-        parametric = (f"parametric rule (fixed n): 'acceptable' when the one-sided "
+        parametric = (f"Parametric rule (fixed n): 'acceptable' when the one-sided "
                       f"({100 - a:g} %, {c:g} %) tolerance bound of the fitted family is on the "
                       f"safe side of the limit, 'not acceptable' when the {c:g} % lower bound of "
                       f"its exceedance probability is > {a:g} %")
@@ -347,20 +349,20 @@ def verdict_rule_text(tables: CampaignTables) -> str:
         lo, hi = tables.sequential
         looks = look_schedule(lo, hi)
         first = look_alphas(looks, 1.0 - s.verdict_confidence_level)[0]
-        binomial = (f"sequential campaign, looks at n = {', '.join(map(str, looks))}; cells stop "
+        binomial = (f"Sequential campaign, looks at n = {', '.join(map(str, looks))}; cells stop "
                     f"at the first look where every criterion is decided. Binomial rule: a "
                     f"{c:g} % one-sided confidence sequence (Robbins' mixture, uniform prior) "
                     f"for the violating share, 'acceptable' when its upper bound is below "
                     f"{a:g} %, 'not acceptable' when its lower bound is above")
-        parametric = (f"parametric rule: the tolerance bound and exceedance bounds at each "
+        parametric = (f"Parametric rule: the tolerance bound and exceedance bounds at each "
                       f"look's spent error (Pocock-type spending of {100 - c:g} %, "
                       f"{100 * first:.2g} % at n = {looks[0]})")
     text = f"Verdict per (U, I, variant) and criterion. {binomial}."
     if par:
         text += (f" {parametric}; families: {', '.join(par)}; a cell whose realisations the "
-                 f"distribution check rejects (p < {s.distribution_check_level:g}: Shapiro-Wilk, "
-                 f"Gumbel probability-plot correlation) falls back to the binomial rule, "
-                 f"marked '(fallback)'.")
+                 f"distribution check rejects (probability-plot correlation test, p < "
+                 f"{s.distribution_check_level:g}) falls back to the binomial rule, marked "
+                 f"'(fallback)'.")
     return text + (
         " Cells: verdict [method], k/n [lower, upper binomial bound] %, and the fitted "
         "family's exceedance probability [lower, upper bound] %. 'every variant': robust = the "

@@ -27,12 +27,12 @@ VERDICT_METHODS = ("binomial", "parametric")
 #: per-criterion tables ``[assessment.verdict_methods]`` and ``[assessment.parametric_families]``.
 CRITERION_STATISTICS = ("stat_max_N", "stat_min_N", "max_lateral_deviation_m", "max_head_uplift_m")
 #: Family of each criterion statistic for the parametric verdict, from the evidence in
-#: docs/report.md ("Family per statistic").
+#: docs/report.md ("Family per statistic"); the lateral deviation and the head uplift have none
+#: (no family passes its checks on the stored cells): they stay binomial unless a campaign
+#: names one in ``[assessment.parametric_families]``.
 DEFAULT_FAMILIES = (
-    ("stat_max_N", "lognormal"),
+    ("stat_max_N", "normal"),
     ("stat_min_N", "normal"),
-    ("max_lateral_deviation_m", "gumbel"),
-    ("max_head_uplift_m", "gumbel"),
 )
 #: What the head uplift is measured from (docs/report.md, "Head uplift"): the head's static
 #: contact position at the run's start; the contact-wire height at the same x of the catenary

@@ -157,8 +157,18 @@ def _stream(rng, n, stat_max=(368.0, 7.8), stat_min=(79.5, 6.0)):
                   max_head_uplift_m=0.12 + 0.005 * rng.gumbel())] for _ in range(n)]
 
 
+GUMBEL_MAXIMA = (("max_head_uplift_m", "gumbel"), ("max_lateral_deviation_m", "gumbel"))
 PARAMETRIC = AssessmentSettings(stat_max_limit_N=450.0, verdict_method="parametric",
-                                parametric_families=(("stat_max_N", "normal"),))
+                                parametric_families=GUMBEL_MAXIMA)
+
+
+def test_statistic_without_family_stays_binomial():
+    s = AssessmentSettings(stat_max_limit_N=450.0, verdict_method="parametric")
+    d = cell_decision(_stream(np.random.default_rng(8), 10), s, min_realisations=10,
+                      max_realisations=200)
+    uplift = next(r for r in d.rows if r["statistic"] == "max_head_uplift_m")
+    assert uplift["verdict_method"] == "binomial" and uplift["fallback"].startswith("no family")
+    assert uplift["verdict"] == "undecided" and d.stop_reason == "running"
 
 
 def test_cell_decision_parametric_stops_at_the_first_look_with_iso_bounds():
@@ -173,7 +183,8 @@ def test_cell_decision_parametric_stops_at_the_first_look_with_iso_bounds():
     assert row["verdict_method"] == "parametric" and row["verdict"] == "acceptable"
     # realisations beyond the prefix do not matter
     later = stats[:10] + _stream(np.random.default_rng(99), 50, stat_max=(600.0, 50.0))
-    assert cell_decision(later, PARAMETRIC, min_realisations=10, max_realisations=200) == d
+    assert repr(cell_decision(later, PARAMETRIC, min_realisations=10,
+                              max_realisations=200)) == repr(d)
 
 
 def test_cell_decision_binomial_running_decided_and_maximum():
@@ -185,7 +196,8 @@ def test_cell_decision_binomial_running_decided_and_maximum():
     # no violation anywhere: every criterion acceptable at the first look >= 88
     assert (done.n_used, done.stop_reason) == (90, "decided")
     assert {r["verdict"] for r in done.rows} == {"acceptable"}
-    assert done == cell_decision(stats, s, min_realisations=10, max_realisations=200)
+    again = cell_decision(stats, s, min_realisations=10, max_realisations=200)
+    assert repr(done) == repr(again)  # deterministic (repr: the rows hold NaN)
     # head uplift right at its limit in 5 % of the realisations: never decided
     rng = np.random.default_rng(1)
     for st in stats:
@@ -248,6 +260,7 @@ def test_verdict_method_settings_from_toml():
     assert s.method_for("stat_max_N") == "parametric"
     assert s.method_for("max_lateral_deviation_m") == "binomial"
     assert s.family_for("stat_max_N") == "gumbel" and s.family_for("stat_min_N") == "normal"
+    assert s.family_for("max_head_uplift_m") == ""  # no default family: binomial
     for bad, key in [({"verdict_method": "bayes"}, "assessment.verdict_method"),
                      ({"verdict_methods": {"mean_N": "binomial"}}, "assessment.verdict_methods"),
                      ({"parametric_families": {"stat_max_N": "weibull"}},
@@ -269,7 +282,8 @@ def _sequential_store(max_r=40):
                                   max_lateral_deviation_m=0.3 + 0.01 * rng.gumbel(),
                                   max_head_uplift_m=0.1 + 0.005 * rng.gumbel())
                              for _ in range(max_r)]
-    settings = AssessmentSettings(stat_max_limit_N=450.0, verdict_method="parametric")
+    settings = AssessmentSettings(stat_max_limit_N=450.0, verdict_method="parametric",
+                                  parametric_families=GUMBEL_MAXIMA)
     campaign = FakeCampaign(assessment=settings, stopping=FakeStopping("verdict", 10),
                             axes=FakeAxes(max_r))
     return statistics_store(values, campaign=campaign)
