@@ -8,6 +8,7 @@ Then the projection of jobs per cell and for the paper's 10-cell study.
 
     nice .venv/bin/python benchmarks/study_sequential_validity.py            # 10,000 per case
     nice .venv/bin/python benchmarks/study_sequential_validity.py --reps 2000
+    nice .venv/bin/python benchmarks/study_sequential_validity.py --misspecified   # wrong family
 """
 
 from __future__ import annotations
@@ -34,8 +35,13 @@ def main() -> None:
     ap.add_argument("--reps", type=int, default=10_000)
     ap.add_argument("--min", type=int, default=10, dest="lo")
     ap.add_argument("--max", type=int, default=200, dest="hi")
+    ap.add_argument("--misspecified", action="store_true",
+                    help="only the normal rule on skewed (lognormal, Gumbel) streams")
     args = ap.parse_args()
     s = AssessmentSettings()
+    if args.misspecified:
+        _misspecified(args, s)
+        return
     t0 = time.perf_counter()
     print(f"allowed share {s.verdict_allowed_share:g}, level {s.verdict_confidence_level:g}, "
           f"min {args.lo}, max {args.hi}, {args.reps} replications per case\n")
@@ -65,6 +71,21 @@ def main() -> None:
           + f" (allowed {1 - s.verdict_confidence_level:g})")
     _projection(stops)
     print(f"\n{time.perf_counter() - t0:.0f} s wall")
+
+
+def _misspecified(args, s: AssessmentSettings) -> None:
+    """The normal family used on lognormal (sigma 0.3 on the log scale, skew 0.95) and Gumbel
+    (skew 1.14) streams: what the distribution check leaves of the error."""
+    print(f"normal family on skewed streams, {args.reps} replications per case\n")
+    print("| stream | true exceedance p | rule | wrong verdicts | 'acceptable' | "
+          "'not acceptable' | mean n used | 95th pct n |")
+    print("|---|---|---|---|---|---|---|---|")
+    for dist in ("lognormal", "gumbel"):
+        for p in (0.01, 0.05, 0.08):
+            for rule in ("sequential", "fixed at max"):
+                r = parametric_study(dist, p, args.reps, rule, s, args.lo, args.hi, seed=7,
+                                     family="normal")
+                _line(f"{dist} (parametric, normal)", p, rule, r.summary())
 
 
 def _worst(r, s: AssessmentSettings) -> float:
