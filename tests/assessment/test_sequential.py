@@ -325,3 +325,14 @@ def test_fixed_campaign_keeps_the_fixed_rule():
     jobs = t.jobs[t.jobs["wind_speed_mps"] == 20.0]["stat_min_N"].to_numpy()
     k = sps.nct.ppf(0.95, 39, math.sqrt(40) * sps.norm.isf(0.05)) / math.sqrt(40)
     assert row["tolerance_bound"] == pytest.approx(jobs.mean() - k * jobs.std(ddof=1), rel=1e-9)
+
+
+def test_verdict_method_settings_enter_the_fingerprint_only_when_set():
+    from pantowind.assessment import fingerprint_form
+
+    base = fingerprint_form(AssessmentSettings())
+    assert not {"verdict_method", "verdict_methods", "parametric_families",
+                "distribution_check_level"} & set(base)
+    form = fingerprint_form(AssessmentSettings(verdict_method="parametric",
+                                               parametric_families=GUMBEL_MAXIMA))
+    assert form["verdict_method"] == "parametric" and "parametric_families" in form
