@@ -207,8 +207,10 @@ class CellDecision:
 
 
 def prefix_rows(job_statistics: Sequence[Sequence[dict]], n: int, settings: AssessmentSettings,
-                alpha_parametric: float, sequential: bool = True) -> tuple[dict, ...]:
-    """Rows of :class:`CellDecision` from realisations 0..n-1."""
+                alpha_parametric: float, sequential: bool = True, bounds: bool = True
+                ) -> tuple[dict, ...]:
+    """Rows of :class:`CellDecision` from realisations 0..n-1 (``bounds``: see
+    :func:`criterion_row`)."""
     alpha = 1.0 - settings.verdict_confidence_level
     n_p = max((len(s) for s in job_statistics[:n]), default=0)
     rows = []
@@ -216,7 +218,7 @@ def prefix_rows(job_statistics: Sequence[Sequence[dict]], n: int, settings: Asse
         for crit in criteria(settings):
             values = [float(s[p][crit.statistic]) for s in job_statistics[:n] if p < len(s)]
             row = criterion_row(np.array(values), crit, settings, alpha, alpha_parametric,
-                                sequential)
+                                sequential, bounds)
             rows.append({"pantograph": p, **row})
     return tuple(rows)
 
@@ -240,15 +242,12 @@ def cell_decision(job_statistics: Sequence[Sequence[dict]], settings: Assessment
     looks = look_schedule(min_realisations, max_realisations)
     alphas = look_alphas(looks, 1.0 - settings.verdict_confidence_level)
     have = len(job_statistics)
-    rows: tuple[dict, ...] = ()
-    for n, a in zip(looks, alphas, strict=True):
-        if n > have:
-            break
-        rows = prefix_rows(job_statistics, n, settings, a)
-        if _all_decided(rows):
-            return CellDecision(n, DECIDED, rows)
+    passed = [(n, a) for n, a in zip(looks, alphas, strict=True) if n <= have]
+    for n, a in passed:  # the verdicts do not need the bounds: those only at the end
+        if _all_decided(prefix_rows(job_statistics, n, settings, a, bounds=False)):
+            return CellDecision(n, DECIDED, prefix_rows(job_statistics, n, settings, a))
     if have >= looks[-1]:
-        return CellDecision(looks[-1], MAXIMUM_REACHED, rows)
-    passed = [a for n, a in zip(looks, alphas, strict=True) if n <= have]
-    rows = prefix_rows(job_statistics, have, settings, passed[-1] if passed else alphas[0])
-    return CellDecision(have, RUNNING, rows)
+        return CellDecision(looks[-1], MAXIMUM_REACHED,
+                            prefix_rows(job_statistics, looks[-1], settings, alphas[-1]))
+    alpha = passed[-1][1] if passed else alphas[0]
+    return CellDecision(have, RUNNING, prefix_rows(job_statistics, have, settings, alpha))
