@@ -150,15 +150,16 @@ def criterion_row(values: np.ndarray, crit: Criterion, settings: AssessmentSetti
                alpha_binomial=alpha_binomial, verdict=b_verdict, verdict_method="binomial",
                family="", fallback="", alpha_parametric=float("nan"))
     family = settings.family_for(crit.statistic)
+    parametric = settings.method_for(crit.statistic) == "parametric"
     par = None
-    if family:
+    if family and (bounds or parametric):  # the binomial rule needs the fit only for the report
         par = parametric_assessment(v, crit.limit, crit.kind, family, a, alpha_parametric,
                                     bounds=bounds)
         row.update(family=family, alpha_parametric=alpha_parametric,
                    **{key: par[key] for key in PARAMETRIC_KEYS})
     else:
         row.update({key: float("nan") for key in PARAMETRIC_KEYS})
-    if settings.method_for(crit.statistic) != "parametric" or n == 0:
+    if not parametric or n == 0:
         return row
     if par is None:
         row["fallback"] = "no family for this statistic"
