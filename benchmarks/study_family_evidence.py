@@ -86,6 +86,36 @@ def main() -> None:
               f"{choice} |")
     print("\nrej. = share of cells rejected at 5 % (5 % expected under the family); "
           "n = 10 per cell gives these tests little power.")
+    decided_at_ten()
+
+
+def decided_at_ten() -> None:
+    """(cell, criterion) pairs of the readings campaign decided by its 10 realisations: the fixed
+    rules and the first look of a sequential campaign (min 10, max 200), 450 N."""
+    from pantowind.assessment import AssessmentSettings, cell_decision
+    from pantowind.assessment._sequential import prefix_rows
+
+    df = pd.read_csv(DATA / "readings-jobs.csv")
+    keys = ["stat_max_N", "stat_min_N", "max_lateral_deviation_m", "max_head_uplift_m"]
+    stats = [[[{k: float(r[k]) for k in keys}] for _, r in g.sort_values("realisation").iterrows()]
+             for _, g in df.groupby(["wind_speed_mps", "turbulence_intensity", "variant"])]
+    default = AssessmentSettings(stat_max_limit_N=450.0, verdict_method="parametric")
+    gumbel = AssessmentSettings(stat_max_limit_N=450.0, verdict_method="parametric",
+                                parametric_families=(("max_head_uplift_m", "gumbel"),
+                                                     ("max_lateral_deviation_m", "gumbel")))
+    print(f"\nreadings campaign, {len(stats)} cells x 4 criteria: pairs decided at n = 10")
+    print("| rule | families | decided pairs | parametric fallbacks |")
+    print("|---|---|---|---|")
+    for label, s in (("default families", default), ("Gumbel for lateral and uplift", gumbel)):
+        for rule in ("fixed n = 10", "sequential, first look"):
+            if rule.startswith("fixed"):
+                rows = [r for c in stats for r in prefix_rows(c, 10, s, 0.05, sequential=False)]
+            else:
+                rows = [r for c in stats for r in cell_decision(
+                    c, s, min_realisations=10, max_realisations=200).rows]
+            dec = sum(r["verdict"] in ("acceptable", "not acceptable") for r in rows)
+            fb = sum(bool(r["fallback"]) and r["family"] != "" for r in rows)
+            print(f"| {rule} | {label} | {dec}/{len(rows)} | {fb} |")
 
 
 if __name__ == "__main__":
