@@ -257,11 +257,10 @@ def cell_decisions(jobs_df: pd.DataFrame, settings: AssessmentSettings,
     """The verdict rows of every cell with a done job. Sequential: :func:`cell_decision` over the
     contiguous prefix of done realisations. Fixed: every done realisation at once, the fixed-n
     rules at error ``1 - verdict_confidence_level`` (stop_reason ``"fixed"``)."""
-    done = jobs_df[jobs_df["status"] == "done"]
     alpha = 1.0 - settings.verdict_confidence_level
     out = {}
-    for key, g in done.groupby(_CELL, sort=False):
-        stats = cell_statistics(g, contiguous=sequential is not None)
+    for key, g in jobs_df.groupby(_CELL, sort=False):
+        stats = cell_statistics(g[g["status"] == "done"], contiguous=sequential is not None)
         if sequential is None:
             rows = prefix_rows(stats, len(stats), settings, alpha, sequential=False)
             out[key] = CellDecision(len(stats), "fixed", rows)

@@ -133,6 +133,14 @@ def add_verdicts(summary: pd.DataFrame, settings: AssessmentSettings,
         out.at[idx, "verdict_confidence_level"] = level
         cell = tuple(out.loc[idx, ["wind_speed_mps", "turbulence_intensity", "variant"]])
         got = rows.get((*cell, out.at[idx, "pantograph"], out.at[idx, "statistic"]))
+        if got is None and cell in (decisions or {}):  # a cell without any done realisation
+            d = decisions[cell]
+            out.at[idx, "verdict"] = NO_DATA if n == 0 else UNDECIDED
+            out.at[idx, "verdict_share_low"], out.at[idx, "verdict_share_high"] = 0.0, 1.0
+            out.at[idx, "verdict_method"] = "binomial"
+            out.at[idx, "n_used"] = d.n_used
+            out.at[idx, "stop_reason"] = d.stop_reason
+            continue
         if got is None:
             v = verdict(k, n, share, level)
             out.at[idx, "verdict_share_low"] = v["low"]

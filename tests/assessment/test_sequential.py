@@ -336,3 +336,17 @@ def test_verdict_method_settings_enter_the_fingerprint_only_when_set():
     form = fingerprint_form(AssessmentSettings(verdict_method="parametric",
                                                parametric_families=GUMBEL_MAXIMA))
     assert form["verdict_method"] == "parametric" and "parametric_families" in form
+
+
+def test_sequential_cell_waits_for_its_first_realisation():
+    # realisation 0 of the 20 m/s cell not done yet: its prefix is empty, whatever came after
+    store = _sequential_store()
+    first = (store.jobs_df["wind_speed_mps"] == 20.0) & (store.jobs_df["realisation"] == 0)
+    store.jobs_df.loc[first, "status"] = "missing"
+    t = collect(store)
+    crit = t.summary[t.summary["limit"].notna() & (t.summary["wind_speed_mps"] == 20.0)]
+    assert (crit["stop_reason"] == "running").all() and (crit["n_used"] == 0).all()
+    assert (crit["verdict"] == "no data").all()
+    assert not t.jobs.loc[t.jobs["wind_speed_mps"] == 20.0, "used_for_verdict"].any()
+    other = t.summary[t.summary["limit"].notna() & (t.summary["wind_speed_mps"] == 30.0)]
+    assert (other["stop_reason"] == "decided").all()
