@@ -106,6 +106,16 @@ def parametric_study(distribution: str, p: float, reps: int, rule: str,
     seq = rule == "sequential"
 
     fam = settings.family_for(crit.statistic)
+    binomial = replace(settings, verdict_method="binomial")
+    fallback: dict[tuple[int, int], str] = {}
+
+    def binomial_verdict(k: int, n: int) -> str:
+        """What criterion_row gives where the check rejects: the binomial rule on k of n."""
+        if (k, n) not in fallback:
+            values = np.r_[np.full(k, limit + 1.0), np.full(n - k, limit - 1.0)]
+            fallback[k, n] = criterion_row(values, crit, binomial, alpha_b, alpha_b, seq,
+                                           bounds=False)["verdict"]
+        return fallback[k, n]
 
     def decide(rows: np.ndarray, n: int, alpha: float) -> np.ndarray:
         code, _ = parametric_verdicts(x[rows, :n], limit, crit.kind, fam,
@@ -113,8 +123,7 @@ def parametric_study(distribution: str, p: float, reps: int, rule: str,
                                       settings.distribution_check_level)
         out = np.array([_CODES.get(c, "") for c in code], dtype=object)
         for j in np.flatnonzero(code == 2):  # fallback to the binomial rule, as in the report
-            out[j] = criterion_row(x[rows[j], :n], crit, settings, alpha_b, alpha, seq,
-                                   bounds=False)["verdict"]
+            out[j] = binomial_verdict(int(np.count_nonzero(x[rows[j], :n] > limit)), n)
         return out
 
     return _walk_rows(decide, reps, looks, alphas, p, settings.verdict_allowed_share)

@@ -350,3 +350,25 @@ def test_sequential_cell_waits_for_its_first_realisation():
     assert not t.jobs.loc[t.jobs["wind_speed_mps"] == 20.0, "used_for_verdict"].any()
     other = t.summary[t.summary["limit"].notna() & (t.summary["wind_speed_mps"] == 30.0)]
     assert (other["stop_reason"] == "decided").all()
+
+
+def test_study_verdicts_are_those_of_criterion_row():
+    # the vectorised study path (and its fallback cache) against criterion_row, row by row
+    from dataclasses import replace
+
+    from pantowind.assessment._ensemble import Criterion
+    from pantowind.assessment._sequential import criterion_row
+
+    s = replace(AssessmentSettings(), verdict_method="parametric",
+                parametric_families=(("stat_max_N", "normal"),))
+    r = parametric_study("lognormal", 0.05, 60, "sequential", s, min_realisations=10,
+                         max_realisations=40, seed=3, family="normal")
+    rng = np.random.default_rng([3, 1])  # the study's stream for "lognormal"
+    x = sps.lognorm(0.3, scale=200.0).rvs(size=(60, 40), random_state=rng)
+    crit = Criterion("stat_max_N", float(sps.lognorm(0.3, scale=200.0).isf(0.05)), "max", "")
+    alphas = dict(zip(look_schedule(10, 40), look_alphas(look_schedule(10, 40), ALPHA),
+                      strict=True))
+    for j in range(60):
+        n = int(r.n_used[j])
+        row = criterion_row(x[j, :n], crit, s, ALPHA, alphas[n], True, bounds=False)
+        assert row["verdict"] == r.verdicts[j]
