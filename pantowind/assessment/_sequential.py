@@ -217,11 +217,22 @@ def prefix_rows(job_statistics: Sequence[Sequence[dict]], n: int, settings: Asse
     rows = []
     for p in range(n_p):
         for crit in criteria(settings):
-            values = [float(s[p][crit.statistic]) for s in job_statistics[:n] if p < len(s)]
+            values = [_value(s[p], crit.statistic, settings) for s in job_statistics[:n]
+                      if p < len(s)]
             row = criterion_row(np.array(values), crit, settings, alpha, alpha_parametric,
                                 sequential, bounds)
             rows.append({"pantograph": p, **row})
     return tuple(rows)
+
+
+def _value(stats: dict, statistic: str, settings: AssessmentSettings) -> float:
+    """``stats[statistic]``; the head uplift from ``settings.head_uplift_reference`` where the
+    statistics carry it (as :func:`pantowind.assessment.run_statistics` stores them)."""
+    if statistic == "max_head_uplift_m":
+        key = f"max_head_uplift_{settings.head_uplift_reference}_m"
+        if key in stats:
+            return float(stats[key])
+    return float(stats[statistic])
 
 
 def _all_decided(rows: Sequence[dict]) -> bool:
@@ -235,8 +246,10 @@ def cell_decision(job_statistics: Sequence[Sequence[dict]], settings: Assessment
 
     ``job_statistics[r]`` are the statistics of realisation r (one dict per pantograph, as
     :func:`pantowind.assessment.run_statistics` returns) for the contiguous prefix of done
-    realisations of one cell. The look at n uses realisations 0..n-1 only. Without a decided
-    look: ``"maximum reached"`` with n_used = max once ``len >= max``, else ``"running"`` with
+    realisations of one cell; the head uplift is read from ``settings.head_uplift_reference``
+    where the dicts carry it (``max_head_uplift_<reference>_m``), as the report does. The look
+    at n uses realisations 0..n-1 only. Without a decided look: ``"maximum reached"`` with
+    n_used = max once ``len >= max``, else ``"running"`` with
     n_used = len (rows provisional, at the error of the last look passed). Pure: the same input
     gives the same output.
     """

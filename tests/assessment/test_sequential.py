@@ -372,3 +372,17 @@ def test_study_verdicts_are_those_of_criterion_row():
         n = int(r.n_used[j])
         row = criterion_row(x[j, :n], crit, s, ALPHA, alphas[n], True, bounds=False)
         assert row["verdict"] == r.verdicts[j]
+
+
+def test_cell_decision_reads_the_head_uplift_of_the_settings_reference():
+    stats = _stream(np.random.default_rng(8), 90)
+    for st in stats:  # stored as run_statistics stores them: every reference
+        st[0].update(max_head_uplift_start_m=0.1, max_head_uplift_contact_wire_at_rest_m=0.3,
+                     max_head_uplift_contact_wire_mean_wind_m=0.1)
+    s = AssessmentSettings(stat_max_limit_N=450.0)
+    rows = cell_decision(stats, s, min_realisations=10, max_realisations=200).rows
+    uplift = next(r for r in rows if r["statistic"] == "max_head_uplift_m")
+    assert uplift["n_exceed"] == uplift["n"]  # 0.3 m > 0.2 m everywhere
+    s = AssessmentSettings(stat_max_limit_N=450.0, head_uplift_reference="start")
+    rows = cell_decision(stats, s, min_realisations=10, max_realisations=200).rows
+    assert next(r for r in rows if r["statistic"] == "max_head_uplift_m")["n_exceed"] == 0
