@@ -76,9 +76,18 @@ def run_path(model: Any, settings: SimulationSettings, n_pantographs: int) -> Ru
     of the last span; the stretch without ``evaluation_margin_spans`` spans at each end)."""
     chains = contact_wire_chains(model)
     sx = getattr(model, "support_x", None)
-    ux = np.unique(np.asarray(sx if sx is not None else np.zeros(0), dtype=float))
     lo = min(ch[2][0] for ch in chains) if chains else 0.0
     hi = max(ch[2][-1] for ch in chains) if chains else 0.0
+    return path_for((lo, hi), sx if sx is not None else np.zeros(0), settings, n_pantographs)
+
+
+def path_for(wire_range: tuple[float, float], support_x: Any, settings: SimulationSettings,
+             n_pantographs: int) -> RunPath:
+    """The :class:`RunPath` over contact wires spanning ``wire_range`` (first, last node x) [m]
+    with supports at ``support_x`` (n,) [m]: what :func:`run_path` makes of a model, here from
+    numbers that a catenary design gives without building the model."""
+    lo, hi = float(wire_range[0]), float(wire_range[1])
+    ux = np.unique(np.asarray(support_x, dtype=float))
     if ux.size >= 2:
         first_mid, last_mid = 0.5 * (ux[0] + ux[1]), 0.5 * (ux[-2] + ux[-1])
         span = float(np.mean(np.diff(ux)))

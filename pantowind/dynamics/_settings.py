@@ -192,13 +192,16 @@ def _whole_multiple(interval: float, step: float) -> bool:
     return every >= 1 and abs(ratio - every) <= 1e-6 * max(1.0, ratio)
 
 
+_DEFAULTS = SimulationSettings()
+
+
 def read_simulation_settings(simulation: TableReader, record: TableReader,
                              model: TableReader) -> SimulationSettings:
     """The :class:`SimulationSettings` of a case from its ``[simulation]``, ``[record]`` and
     ``[model]`` table readers (the keys of :data:`SETTING_KEYS`). Problems are recorded on the
-    readers (the root's ``finish()`` raises them); the defaults are returned then."""
+    readers (the root's ``finish()`` raises them); the bad fields are at their defaults then."""
     tables = {"simulation": simulation, "record": record, "model": model}
-    defaults = SimulationSettings()
+    defaults = _DEFAULTS
     values: dict[str, Any] = {}
     for f in fields(SimulationSettings):
         table, key = SETTING_KEYS[f.name].split(".")
@@ -215,9 +218,23 @@ def read_simulation_settings(simulation: TableReader, record: TableReader,
         else:
             value = sub.number(key, default)
         values[f.name] = value
-    try:
-        return SimulationSettings(**values)
-    except ConfigError as exc:
-        simulation.problems.extend(Problem(simulation.file, p.key, p.message)
-                                   for p in exc.problems)
-        return defaults
+    return _settings_or_problems(values, simulation)
+
+
+def _settings_or_problems(values: dict[str, Any], reader: TableReader) -> SimulationSettings:
+    """``SimulationSettings(**values)``; if some values are bad, their problems are recorded on
+    ``reader`` and the settings are returned with only those fields at their defaults, so that
+    later checks see the file's other values (``allow_uplift_law_at_other_speed`` among them)."""
+    field_of = {key: name for name, key in SETTING_KEYS.items()}
+    recorded = False
+    for _ in range(len(values) + 1):
+        try:
+            return SimulationSettings(**values)
+        except ConfigError as exc:
+            if not recorded:
+                reader.problems.extend(Problem(reader.file, p.key, p.message)
+                                       for p in exc.problems)
+                recorded = True
+            bad = {field_of[p.key] for p in exc.problems}
+            values = {k: (getattr(_DEFAULTS, k) if k in bad else v) for k, v in values.items()}
+    return _DEFAULTS  # pragma: no cover - the defaults are valid, so the loop returns

@@ -45,14 +45,15 @@ import numpy as np
 
 from ..config import TableReader, load_toml
 from ..errors import ConfigError, Problem
-from ._path import run_path
+from ._path import path_for, run_path
 from ._settings import SimulationSettings, read_simulation_settings
 from ._static import static_contact_state
 from .pantograph import Pantograph, load_pantograph
 from .result import RunResult
 from .simulate import simulate
 
-__all__ = ["Case", "Prepared", "load_case", "read_case_tables", "prepare", "run", "case_path"]
+__all__ = ["Case", "Prepared", "load_case", "read_case_tables", "prepare", "run", "case_path",
+           "check_case", "contact_wire_wave_speed"]
 
 #: Fraction of the contact wire's wave speed above which a run is refused (EN 50119 recommends
 #: staying below 0.7; at 1.0 the wire cannot carry the wave ahead of the pantograph).
@@ -200,7 +201,47 @@ def read_case_tables(reader: TableReader, base_dir: str | Path | None = None) ->
     if wind is not None:
         case.wind = wind[0]
         case.single_wind = wind[1:]
+    if not reader.problems and case.catenary:
+        reader.problems.extend(check_case(case))
     return case
+
+
+def check_case(case: Case) -> list[Problem]:
+    """The checks :func:`prepare` and a run make that need only the catenary design's TOML, not
+    the model: the train speed against the contact wire's wave speed sqrt(T / rho_A), and the run's
+    path (``start_x``, ``end_x``) against the contact wire. Run when a case is read, so that a
+    campaign refuses such a case before anything is written (and ``--dry-run`` says so too)."""
+    from ..catenary import load_design
+
+    try:
+        design = load_design(case.catenary)
+    except ConfigError as exc:
+        return [Problem(p.file or case.file, p.key or "model.catenary", p.message)
+                for p in exc.problems]
+    problems = []
+    wave = contact_wire_wave_speed(design)
+    if case.train_speed >= WAVE_SPEED_LIMIT * wave:
+        problems.append(Problem(case.file, "model.train_speed_kmh", _wave_speed_message(
+            case.train_speed_kmh, wave)))
+    lo = min(float(lay.support_x[0]) for lay in design.layouts)
+    hi = max(float(lay.support_x[-1]) for lay in design.layouts)
+    inner = np.concatenate([np.asarray(lay.support_x, dtype=float)[1:-1]
+                            for lay in design.layouts])  # the steady arms of the model
+    path = path_for((lo, hi), inner, case.simulation, len(case.pantographs))
+    try:
+        path.check(case.train_speed, case.simulation.end_x is not None)
+    except ConfigError as exc:
+        problems.extend(Problem(case.file, p.key, f"{p.message} (catenary {design.name!r})")
+                        for p in exc.problems)
+    return problems
+
+
+def _wave_speed_message(speed_kmh: float, wave: float) -> str:
+    return (f"train speed {speed_kmh:g} km/h is at or above the contact wire's wave speed "
+            f"{wave * 3.6:.1f} km/h (sqrt(T / rho_A)), where the wire cannot carry the wave ahead "
+            f"of the pantograph: give a train_speed_kmh below {wave * 3.6:.1f} (EN 50119 "
+            f"recommends <= {EN50119_FRACTION * wave * 3.6:.0f} km/h), or a catenary with a "
+            "higher contact wire tension")
 
 
 def _read_pantographs(reader: TableReader, m: TableReader, names: list[str],
@@ -225,9 +266,9 @@ def _read_pantographs(reader: TableReader, m: TableReader, names: list[str],
 
 
 # ------------------------------------------------------------------------------------------ jobs
-def _contact_wire_wave_speed(state: Any) -> float:
-    """Wave speed sqrt(T / rho) [m/s] of the (slowest) contact wire of a catenary."""
-    design = getattr(state.model, "design", None)
+def contact_wire_wave_speed(design: Any) -> float:
+    """Wave speed sqrt(T / rho_A) [m/s] of the (slowest) contact wire of a catenary design
+    (inf without one)."""
     speeds = []
     if design is not None:
         cws = [getattr(s, "contact_wire", None) for s in getattr(design, "sections", []) or []]
@@ -250,13 +291,11 @@ def prepare(case: Case, mean_wind_speeds: Any = ()) -> Prepared:
                            for p in exc.problems]) from None
     model = build_model(design, element_length=case.element_length)
     state = find_static_state(model)
-    wave = _contact_wire_wave_speed(state)
+    wave = contact_wire_wave_speed(getattr(state.model, "design", None))
     v = case.train_speed
     if v >= WAVE_SPEED_LIMIT * wave:
-        raise ConfigError(
-            f"train speed {case.train_speed_kmh:g} km/h is at or above the contact wire's wave "
-            f"speed {wave * 3.6:.1f} km/h (sqrt(T / rho)); the wire cannot be simulated so",
-            file=case.file, key="model.train_speed_kmh")
+        raise ConfigError(_wave_speed_message(case.train_speed_kmh, wave), file=case.file,
+                          key="model.train_speed_kmh")
     if v > EN50119_FRACTION * wave:
         import warnings
 
