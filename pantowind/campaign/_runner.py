@@ -27,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError, Interrupted, Problem, RunStopped
+from ..errors import ConfigError, Interrupted, RunStopped
 from ._jobs import Job, expand_jobs
 from ._schema import Campaign
 from ._signals import StopOnSignal
@@ -123,17 +123,16 @@ def plan(campaign: Campaign, out_dir: str | Path,
     """Jobs with their stored status (read-only: for ``--dry-run``); ``reuse`` as in
     :func:`run_campaign` (status ``reuse`` for a pending job a run would copy in). Refuses, like a
     run would, a store written by a different campaign."""
-    from ._store import check_compatible
+    from ._store import check_compatible, refusal, refuse_foreign_dir
 
     out_dir = Path(out_dir)
+    refuse_foreign_dir(out_dir)
     rows: dict[str, dict[str, Any]] = {}
     manifest = read_manifest(out_dir) if out_dir.is_dir() else None
     if manifest is not None:
         reasons = check_compatible(out_dir, manifest, campaign)
         if reasons:
-            raise ConfigError(
-                [Problem(str(out_dir), "", f"refusing to resume: {r}") for r in reasons]
-            )
+            raise refusal(out_dir, reasons)
         rows = scan_records(out_dir)
     jobs = expand_jobs(campaign)
     reused = reusable_records(reuse, (j.job_id for j in jobs if j.job_id not in rows),

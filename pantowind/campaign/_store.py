@@ -490,9 +490,47 @@ def _diff(old: Any, new: Any, path: str, out: list[str], limit: int = 12) -> Non
         out.append(f"{path or '(root)'}: was {json.dumps(old)[:80]}, now {json.dumps(new)[:80]}")
 
 
+def _assessment_only_hint(diffs: list[str], store_dir: Path, campaign: Campaign) -> str:
+    """The next step when only the ``[assessment]`` table changed (thresholds, filter): the
+    report applies another assessment to the stored runs without running anything."""
+    if not diffs or not all(d.startswith("physics.assessment") for d in diffs):
+        return ""
+    return (f". Only [assessment] changed, which needs no new run: `pantowind report {store_dir} "
+            f"--assessment {campaign.path}` applies it to the stored runs")
+
+
+def refuse_foreign_dir(store_dir: Path) -> None:
+    """ConfigError if ``store_dir`` exists and is not a store (nor an empty or fresh one)."""
+    if store_dir.exists() and not store_dir.is_dir():
+        raise ConfigError("output exists and is not a directory", file=str(store_dir))
+    if not store_dir.is_dir() or (store_dir / MANIFEST).exists():
+        return
+    foreign = [p.name for p in store_dir.iterdir() if p.name not in (LOCK, JOBS, INDEX)]
+    if foreign or any((store_dir / JOBS).glob("*.h5")):
+        raise ConfigError(
+            "output directory exists and is not a pantowind campaign store "
+            f"(contains {', '.join(sorted(foreign)[:5]) or 'job records'}); choose another"
+            " --out",
+            file=str(store_dir),
+        )
+
+
+def refusal(store_dir: Path, reasons: list[str]) -> ConfigError:
+    """The error of a refused resume, one problem per reason of :func:`check_compatible`."""
+    return ConfigError([
+        Problem(str(store_dir), "", f"refusing to resume: {r}" + (
+            "" if "--out" in r else ". Use another --out, or delete the directory to start over."))
+        for r in reasons
+    ])
+
+
 def check_compatible(store_dir: Path, manifest: dict[str, Any], campaign: Campaign) -> list[str]:
     """Why ``campaign`` may not resume the store (empty list: it may; additive changes allowed)."""
     reasons: list[str] = []
+    stored_name = manifest.get("name")
+    if stored_name is not None and stored_name != campaign.name:
+        return [f"this is the store of another campaign ({stored_name!r}, not "
+                f"{campaign.name!r}): give campaign {campaign.name!r} another --out"]
     if manifest["fingerprint"] != campaign.fingerprint:
         diffs: list[str] = []
         _diff(manifest.get("resolved"), canonical(campaign.fingerprint_content()), "", diffs)
@@ -500,6 +538,7 @@ def check_compatible(store_dir: Path, manifest: dict[str, Any], campaign: Campai
             "the campaign changed since this store was written (fingerprint "
             f"{manifest['fingerprint'][:12]} -> {campaign.fingerprint[:12]}): "
             + ("; ".join(diffs) if diffs else "resolved configuration differs")
+            + _assessment_only_hint(diffs, store_dir, campaign)
         )
     old = _axes_from(manifest["axes"])
     new = campaign.axes
@@ -572,19 +611,9 @@ class StoreWriter:
     def precheck(self) -> None:
         """Before anything is written: refuse a directory that is not a store; for an existing
         store, take the lock and refuse an incompatible campaign (the lock is then released)."""
-        if self.dir.exists() and not self.dir.is_dir():
-            raise ConfigError("output exists and is not a directory", file=str(self.dir))
+        refuse_foreign_dir(self.dir)
         if not self.dir.is_dir():
             return
-        if not (self.dir / MANIFEST).exists():
-            foreign = [p.name for p in self.dir.iterdir() if p.name not in (LOCK, JOBS, INDEX)]
-            if foreign or any((self.dir / JOBS).glob("*.h5")):
-                raise ConfigError(
-                    "output directory exists and is not a pantowind campaign store "
-                    f"(contains {', '.join(sorted(foreign)[:5]) or 'job records'}); choose another"
-                    " --out",
-                    file=str(self.dir),
-                )
         self.lock.acquire()
         try:
             self._check_manifest()
@@ -597,17 +626,7 @@ class StoreWriter:
         if manifest is not None:
             reasons = check_compatible(self.dir, manifest, self.campaign)
             if reasons:
-                raise ConfigError(
-                    [
-                        Problem(
-                            str(self.dir),
-                            "",
-                            f"refusing to resume: {r}. Use another --out, or delete the "
-                            "directory to start over.",
-                        )
-                        for r in reasons
-                    ]
-                )
+                raise refusal(self.dir, reasons)
         return manifest
 
     def open(self) -> None:

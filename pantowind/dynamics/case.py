@@ -53,7 +53,7 @@ from .result import RunResult
 from .simulate import simulate
 
 __all__ = ["Case", "Prepared", "load_case", "read_case_tables", "prepare", "run", "case_path",
-           "check_case", "contact_wire_wave_speed"]
+           "check_case", "contact_wire_wave_speed", "shipped_cases"]
 
 #: Fraction of the contact wire's wave speed above which a run is refused (EN 50119 recommends
 #: staying below 0.7; at 1.0 the wire cannot carry the wave ahead of the pantograph).
@@ -103,18 +103,40 @@ class Prepared:
         return self.state.model
 
 
+def shipped_cases() -> list[str]:
+    """Names of the example cases shipped in ``pantowind/data/cases``."""
+    folder = resources.files("pantowind.data") / "cases"
+    return sorted(Path(e.name).stem for e in folder.iterdir() if e.name.endswith(".toml"))
+
+
 def case_path(name_or_path: str | Path) -> Path:
-    """A case file from a path or the name of a shipped example (``pantowind/data/cases``)."""
+    """A case file from a path or the name of a shipped example (``pantowind/data/cases``);
+    :class:`ConfigError` listing the shipped examples if it is neither."""
     p = Path(name_or_path)
-    if p.exists() or p.suffix == ".toml":
+    if p.exists():
         return p
-    return Path(str(resources.files("pantowind.data") / "cases" / f"{p}.toml"))
+    shipped = Path(str(resources.files("pantowind.data") / "cases" / f"{p.stem}.toml"))
+    if len(p.parts) == 1 and shipped.exists():
+        return shipped
+    raise ConfigError(f"file not found: {p}; give a case file, or the name of a shipped case: "
+                      f"{', '.join(shipped_cases())}", file=str(p))
+
+
+#: Tables or [wind] keys that only a campaign file has.
+_CAMPAIGN_MARKS = ("campaign", "variants")
 
 
 def load_case(path: str | Path) -> Case:
-    """Read and validate a case file; every problem is reported in one :class:`ConfigError`."""
+    """Read and validate a case file; every problem is reported in one :class:`ConfigError`.
+    A campaign file is refused with one message that names ``pantowind run``."""
     path = case_path(path)
-    reader = TableReader(load_toml(path), file=path)
+    data = load_toml(path)
+    wind = data.get("wind")
+    if any(k in data for k in _CAMPAIGN_MARKS) or (isinstance(wind, dict)
+                                                   and "mean_speeds" in wind):
+        raise ConfigError(f"this is a campaign file, not a case: run it with `pantowind run "
+                          f"{path}`", file=str(path))
+    reader = TableReader(data, file=path)
     case = read_case_tables(reader, base_dir=path.parent)
     reader.finish()
     return case
@@ -233,7 +255,27 @@ def check_case(case: Case) -> list[Problem]:
     except ConfigError as exc:
         problems.extend(Problem(case.file, p.key, f"{p.message} (catenary {design.name!r})")
                         for p in exc.problems)
+    else:
+        problems.extend(_window_problems(case, path))
     return problems
+
+
+def _window_problems(case: Case, path: Any) -> list[Problem]:
+    """The evaluation window must hold recorded samples of every pantograph (the statistics need
+    two): it must be a stretch that each pantograph passes over."""
+    sim = case.simulation
+    x0, x1 = (float(x) for x in path.evaluation_window)
+    key = "record.evaluation_window" if sim.evaluation_window is not None else \
+        "record.evaluation_margin_spans"
+    step = (sim.record_interval or sim.time_step) * case.train_speed  # m between samples
+    for i, off in enumerate(path.offsets):
+        a, b = path.lead_start + off, path.end_x + off
+        if min(b, x1) - max(a, x0) < 2 * step:
+            return [Problem(case.file, key, f"the evaluation window [{x0:g}, {x1:g}] m holds no "
+                            f"run of pantograph {i} (it runs over {a:g} .. {b:g} m): give "
+                            "[record] evaluation_window = [x_start, x_end] inside the run, or "
+                            "a smaller evaluation_margin_spans")]
+    return []
 
 
 def _wave_speed_message(speed_kmh: float, wave: float) -> str:
