@@ -11,24 +11,27 @@ Coefficients: :func:`load_section_coefficients` (contact wire C_D(beta), C_L(bet
 Conventions and formulas: ``docs/aerodynamics.md``.
 """
 
-from ._coefficients import (
-    CoefficientCurve,
-    CylinderDrag,
-    SectionCoefficients,
-    builtin_coefficient_sets,
-    load_cylinder_drag,
-    load_section_coefficients,
-)
-from ._loads import (
-    LAYER_CONTACT,
-    LAYER_DROPPER,
-    LAYER_MESSENGER,
-    LAYER_PANTOGRAPH,
-    WindLoads,
-    WireElements,
-)
-from ._settings import AerodynamicSettings, read_aerodynamic_settings
-from ._static import mean_wind_static_state
+import importlib
+
+#: Public name -> (submodule, name there); imported on first use (PEP 562), so that
+#: reading an input file does not load the numerical kernels (numba, scipy) behind it.
+_SOURCES = {
+    "AerodynamicSettings": ("._settings", "AerodynamicSettings"),
+    "CoefficientCurve": ("._coefficients", "CoefficientCurve"),
+    "CylinderDrag": ("._coefficients", "CylinderDrag"),
+    "LAYER_CONTACT": ("._loads", "LAYER_CONTACT"),
+    "LAYER_DROPPER": ("._loads", "LAYER_DROPPER"),
+    "LAYER_MESSENGER": ("._loads", "LAYER_MESSENGER"),
+    "LAYER_PANTOGRAPH": ("._loads", "LAYER_PANTOGRAPH"),
+    "SectionCoefficients": ("._coefficients", "SectionCoefficients"),
+    "WindLoads": ("._loads", "WindLoads"),
+    "WireElements": ("._loads", "WireElements"),
+    "builtin_coefficient_sets": ("._coefficients", "builtin_coefficient_sets"),
+    "load_cylinder_drag": ("._coefficients", "load_cylinder_drag"),
+    "load_section_coefficients": ("._coefficients", "load_section_coefficients"),
+    "mean_wind_static_state": ("._static", "mean_wind_static_state"),
+    "read_aerodynamic_settings": ("._settings", "read_aerodynamic_settings"),
+}
 
 __all__ = [
     "AerodynamicSettings",
@@ -47,3 +50,16 @@ __all__ = [
     "mean_wind_static_state",
     "read_aerodynamic_settings",
 ]
+
+
+def __getattr__(name: str):
+    source = _SOURCES.get(name)
+    if source is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(source[0], __name__), source[1])
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

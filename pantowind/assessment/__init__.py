@@ -8,43 +8,46 @@ Public API (docs/interfaces.md, docs/report.md)::
     write_report(store, pdf="report.pdf", csv="jobs.csv", summary_csv="summary.csv")
 """
 
-from ._ensemble import (
-    Criterion,
-    binomial_interval,
-    clopper_pearson_interval,
-    criteria,
-    density,
-    exceedance,
-    spread,
-    wilson_interval,
-)
-from ._report import Report, report_figures, write_report
-from ._settings import (
-    HEAD_UPLIFT_REFERENCES,
-    AssessmentSettings,
-    fingerprint_form,
-    read_assessment_settings,
-)
-from ._statistics import (
-    RUN_STATISTICS_KEYS,
-    STATISTIC_KEYS,
-    filter_gain,
-    filtered_contact_force,
-    head_uplift,
-    lowpass_filter,
-    run_statistics,
-)
-from ._tables import JOB_COLUMNS, SUMMARY_COLUMNS, campaign_tables, collect
-from ._verdict import (
-    VERDICT_COLUMNS,
-    VERDICTS,
-    add_verdicts,
-    realisations_to_accept,
-    robustness,
-    share_bounds,
-    verdict,
-    verdicts,
-)
+import importlib
+
+#: Public name -> (submodule, name there); imported on first use (PEP 562), so that
+#: reading an input file does not load the numerical kernels (numba, scipy) behind it.
+_SOURCES = {
+    "AssessmentSettings": ("._settings", "AssessmentSettings"),
+    "Criterion": ("._ensemble", "Criterion"),
+    "JOB_COLUMNS": ("._tables", "JOB_COLUMNS"),
+    "Report": ("._report", "Report"),
+    "SUMMARY_COLUMNS": ("._tables", "SUMMARY_COLUMNS"),
+    "campaign_tables": ("._tables", "campaign_tables"),
+    "collect": ("._tables", "collect"),
+    "report_figures": ("._report", "report_figures"),
+    "write_report": ("._report", "write_report"),
+    "binomial_interval": ("._ensemble", "binomial_interval"),
+    "clopper_pearson_interval": ("._ensemble", "clopper_pearson_interval"),
+    "criteria": ("._ensemble", "criteria"),
+    "density": ("._ensemble", "density"),
+    "exceedance": ("._ensemble", "exceedance"),
+    "spread": ("._ensemble", "spread"),
+    "wilson_interval": ("._ensemble", "wilson_interval"),
+    "RUN_STATISTICS_KEYS": ("._statistics", "RUN_STATISTICS_KEYS"),
+    "STATISTIC_KEYS": ("._statistics", "STATISTIC_KEYS"),
+    "filter_gain": ("._statistics", "filter_gain"),
+    "filtered_contact_force": ("._statistics", "filtered_contact_force"),
+    "head_uplift": ("._statistics", "head_uplift"),
+    "HEAD_UPLIFT_REFERENCES": ("._settings", "HEAD_UPLIFT_REFERENCES"),
+    "lowpass_filter": ("._statistics", "lowpass_filter"),
+    "read_assessment_settings": ("._settings", "read_assessment_settings"),
+    "run_statistics": ("._statistics", "run_statistics"),
+    "VERDICTS": ("._verdict", "VERDICTS"),
+    "VERDICT_COLUMNS": ("._verdict", "VERDICT_COLUMNS"),
+    "add_verdicts": ("._verdict", "add_verdicts"),
+    "fingerprint_form": ("._settings", "fingerprint_form"),
+    "realisations_to_accept": ("._verdict", "realisations_to_accept"),
+    "robustness": ("._verdict", "robustness"),
+    "share_bounds": ("._verdict", "share_bounds"),
+    "verdict": ("._verdict", "verdict"),
+    "verdicts": ("._verdict", "verdicts"),
+}
 
 __all__ = [
     "AssessmentSettings",
@@ -82,3 +85,16 @@ __all__ = [
     "verdict",
     "verdicts",
 ]
+
+
+def __getattr__(name: str):
+    source = _SOURCES.get(name)
+    if source is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(source[0], __name__), source[1])
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -27,6 +27,7 @@ from typing import Any
 from .. import __version__
 from ..config import TableReader, load_toml
 from ..errors import ConfigError, Problem
+from ..wind import intensity_problem, mean_speed_problem, seed_problem
 from ._canonical import canonical, content_hash
 from ._executor import JobExecutor, executor_spec_from_env, load_executor
 
@@ -289,17 +290,16 @@ def _read_axes(wind: TableReader) -> WindAxes:
     speeds = speeds if isinstance(speeds, list) else []
     intensities = intensities if isinstance(intensities, list) else []
 
-    if any(i > 1.0 for i in intensities):
-        wind.error(
-            "turbulence_intensities",
-            f"expected fractions between 0 and 1 (0.15 for 15 %), got {intensities!r}",
-        )
-    if any(u > 100.0 for u in speeds):
-        wind.error("mean_speeds", f"expected mean wind speeds in m/s (<= 100), got {speeds!r}")
+    # the rules of pantowind.wind, shared with `wind export` (one value each)
+    for key, values, rule in (("mean_speeds", speeds, mean_speed_problem),
+                              ("turbulence_intensities", intensities, intensity_problem)):
+        message = next((m for m in map(rule, values) if m), None)
+        if message:
+            wind.error(key, f"{message}, got {values!r}")
     _check_distinct(wind, "mean_speeds", speeds, SPEED_KEY_RESOLUTION, "m/s")
     _check_distinct(wind, "turbulence_intensities", intensities, INTENSITY_KEY_RESOLUTION, "")
-    if isinstance(base_seed, int) and base_seed >= 2**63:
-        wind.error("base_seed", f"expected an integer below 2**63, got {base_seed}")
+    if isinstance(base_seed, int) and seed_problem(base_seed):
+        wind.error("base_seed", f"{seed_problem(base_seed)}, got {base_seed}")
     if not isinstance(realisations, int):
         realisations = 1
     if not isinstance(base_seed, int):

@@ -7,24 +7,38 @@ state = find_static_state(model)                  # shape finding + nonlinear st
 ```
 """
 
-from ..ancf import shape as beam_shape
-from ..ancf import shape_dxi as beam_shape_dxi
-from ._design import CatenaryDesign, MeshSettings, load_design, preset_names, read_design
-from ._elasticity import BarTangentUpdate, Elasticity, elasticity
-from ._mesh import build_model
-from ._model import (
-    GRAVITY,
-    KIND_CONTACT,
-    KIND_MESSENGER,
-    KIND_STITCH,
-    CatenaryModel,
-    ContactWireChain,
-    ElementSubset,
-    single_wire_model,
-)
-from ._report import format_summary, plot_static_state, static_summary
-from ._shape import StaticState, find_static_state
-from ._statics import natural_frequencies, solve_static
+import importlib
+
+#: Public name -> (submodule, name there); imported on first use (PEP 562), so that
+#: reading an input file does not load the numerical kernels (numba, scipy) behind it.
+_SOURCES = {
+    "BarTangentUpdate": ("._elasticity", "BarTangentUpdate"),
+    "GRAVITY": ("._model", "GRAVITY"),
+    "KIND_CONTACT": ("._model", "KIND_CONTACT"),
+    "KIND_MESSENGER": ("._model", "KIND_MESSENGER"),
+    "KIND_STITCH": ("._model", "KIND_STITCH"),
+    "CatenaryDesign": ("._design", "CatenaryDesign"),
+    "CatenaryModel": ("._model", "CatenaryModel"),
+    "Elasticity": ("._elasticity", "Elasticity"),
+    "ContactWireChain": ("._model", "ContactWireChain"),
+    "ElementSubset": ("._model", "ElementSubset"),
+    "MeshSettings": ("._design", "MeshSettings"),
+    "StaticState": ("._shape", "StaticState"),
+    "beam_shape": ("..ancf", "shape"),
+    "beam_shape_dxi": ("..ancf", "shape_dxi"),
+    "build_model": ("._mesh", "build_model"),
+    "elasticity": ("._elasticity", "elasticity"),
+    "find_static_state": ("._shape", "find_static_state"),
+    "format_summary": ("._report", "format_summary"),
+    "load_design": ("._design", "load_design"),
+    "natural_frequencies": ("._statics", "natural_frequencies"),
+    "plot_static_state": ("._report", "plot_static_state"),
+    "preset_names": ("._design", "preset_names"),
+    "read_design": ("._design", "read_design"),
+    "single_wire_model": ("._model", "single_wire_model"),
+    "solve_static": ("._statics", "solve_static"),
+    "static_summary": ("._report", "static_summary"),
+}
 
 __all__ = [
     "BarTangentUpdate",
@@ -54,3 +68,16 @@ __all__ = [
     "solve_static",
     "static_summary",
 ]
+
+
+def __getattr__(name: str):
+    source = _SOURCES.get(name)
+    if source is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(source[0], __name__), source[1])
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -85,8 +85,10 @@ def _read_settings(path: Path):
     from ..config import TableReader, load_toml
 
     root = TableReader(load_toml(path), file=path)
-    settings = read_assessment_settings(root.table("assessment"))
-    root.finish()
+    table = root.table("assessment")
+    settings = read_assessment_settings(table)
+    table.unknown_keys()  # the file's other tables (a campaign file's) are not read here
+    root.finish(allow_unknown=True)
     return settings
 
 

@@ -77,6 +77,22 @@ def _grid_from_catenary(name: str, toml_path: Path, spacing: float, root: TableR
     return LineGrid.for_catenary(design, spacing=spacing)
 
 
+def check_wind_point(wind_speed: float, turbulence_intensity: float, seed: int) -> None:
+    """The options of ``wind export`` by the rules a campaign's [wind] axes follow
+    (:mod:`pantowind.wind`); a field also needs U > 0."""
+    from ..errors import Problem
+    from ..wind import intensity_problem, mean_speed_problem, seed_problem
+
+    problems = [Problem("", key, f"{message}, got {value!r}") for key, value, message in (
+        ("--wind-speed", wind_speed, mean_speed_problem(wind_speed)
+         or (None if wind_speed > 0 else "expected U > 0 m/s: a wind field needs a mean wind")),
+        ("--ti", turbulence_intensity, intensity_problem(turbulence_intensity)),
+        ("--seed", seed, seed_problem(seed)),
+    ) if message]
+    if problems:
+        raise ConfigError(problems)
+
+
 @click.group(name="wind")
 def wind_group() -> None:
     """Stochastic crosswind fields (von Karman spectra, Davenport coherence)."""
@@ -85,10 +101,10 @@ def wind_group() -> None:
 @wind_group.command(name="export")
 @click.argument("toml_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option("--wind-speed", "wind_speed", type=float, required=True,
-              help="10-min mean wind speed U [m/s]")
+              help="10-min mean wind speed U [m/s], 0 < U <= 100")
 @click.option("--ti", "turbulence_intensity", type=float, required=True,
-              help="turbulence intensity I = sigma_u / U, in (0, 1)")
-@click.option("--seed", type=int, required=True, help="seed (int >= 0)")
+              help="turbulence intensity I = sigma_u / U, a fraction in [0, 1] (0.15 for 15 %)")
+@click.option("--seed", type=int, required=True, help="seed (integer, 0 <= seed < 2**63)")
 @click.option("--out", "out", type=click.Path(dir_okay=False, path_type=Path), required=True,
               help="HDF5 file to write")
 @click.option("--duration", type=float, default=None,
@@ -99,9 +115,11 @@ def wind_group() -> None:
 def export_command(toml_file: Path, wind_speed: float, turbulence_intensity: float, seed: int,
                    out: Path, duration: float | None, plot: Path | None) -> None:
     """Write one realisation of the wind field of a case or campaign file to HDF5."""
+    from ..dynamics import case_path
     from ..wind import generate_field, plot_field_statistics, write_field
 
-    grid, settings, run_duration = load_export_inputs(toml_file)
+    check_wind_point(wind_speed, turbulence_intensity, seed)
+    grid, settings, run_duration = load_export_inputs(case_path(toml_file))
     window = duration if duration is not None else run_duration
     if window is not None and not (math.isfinite(window) and window > 0):
         raise ConfigError(f"expected a positive duration [s], got {window!r}", key="--duration")

@@ -1,45 +1,56 @@
 """pantowind.dynamics: lumped pantographs, penalty contact and the time integration of the
-pantograph-catenary system (see docs/dynamics.md)."""
+pantograph-catenary system (see docs/dynamics.md).
 
-from ._path import RunPath, run_path
-from ._settings import SimulationSettings, read_simulation_settings
-from ._static import static_contact_state
-from .case import Case, Prepared, load_case, prepare, read_case_tables, run
-from .loads import MovingForce
-from .pantograph import (
-    AerodynamicUplift,
-    Pantograph,
-    available_pantographs,
-    load_pantograph,
-    read_pantograph,
-)
-from .result import RunResult, load_run, read_run, save_run, write_run
-from .simulate import ExternalLoads, StepView, simulate
+The names below are imported on first use (PEP 562), so that reading a case or a campaign file
+does not compile or load the numba kernels of the time integration.
+"""
 
-__all__ = [
-    "Case",
-    "Prepared",
-    "load_case",
-    "prepare",
-    "read_case_tables",
-    "run",
-    "AerodynamicUplift",
-    "ExternalLoads",
-    "MovingForce",
-    "Pantograph",
-    "RunPath",
-    "RunResult",
-    "SimulationSettings",
-    "StepView",
-    "available_pantographs",
-    "load_pantograph",
-    "load_run",
-    "read_pantograph",
-    "read_simulation_settings",
-    "read_run",
-    "run_path",
-    "save_run",
-    "simulate",
-    "static_contact_state",
-    "write_run",
-]
+import importlib
+import types
+
+#: Public name -> the submodule that defines it.
+_SOURCES = {
+    "RunPath": "_path", "run_path": "_path",
+    "SimulationSettings": "_settings", "read_simulation_settings": "_settings",
+    "static_contact_state": "_static",
+    "Case": "case", "Prepared": "case", "load_case": "case", "prepare": "case",
+    "read_case_tables": "case", "run": "case", "case_path": "case", "check_case": "case",
+    "contact_wire_wave_speed": "case", "shipped_cases": "case",
+    "MovingForce": "loads",
+    "AerodynamicUplift": "pantograph", "Pantograph": "pantograph",
+    "available_pantographs": "pantograph", "load_pantograph": "pantograph",
+    "read_pantograph": "pantograph",
+    "RunResult": "result", "load_run": "result", "read_run": "result", "save_run": "result",
+    "write_run": "result",
+    "ExternalLoads": "simulate", "StepView": "simulate", "simulate": "simulate",
+}
+
+__all__ = sorted(_SOURCES)
+
+
+def __getattr__(name: str):
+    module = _SOURCES.get(name)
+    if module is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(f".{module}", __name__), name)
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))
+
+
+class _Package(types.ModuleType):
+    """Keeps ``pantowind.dynamics.simulate`` the function (as an eager import would leave it)
+    when the submodule of the same name is imported."""
+
+    def __setattr__(self, name: str, value) -> None:
+        if name == "simulate" and isinstance(value, types.ModuleType):
+            value = value.simulate
+        super().__setattr__(name, value)
+
+
+import sys as _sys  # noqa: E402
+
+_sys.modules[__name__].__class__ = _Package

@@ -19,9 +19,8 @@ from scipy.linalg import lapack
 
 from ..errors import SimulationError
 from . import _kernels as kern
+from ._settings import LINEAR_SOLVERS  # noqa: F401 - the values of linear_solver
 
-#: The values of ``SimulationSettings.linear_solver``.
-LINEAR_SOLVERS = ("auto", "band", "skyline")
 #: "auto" takes the band solver when the envelope fills at least this share of the band.
 ENVELOPE_FILL_FOR_BAND = 0.95
 

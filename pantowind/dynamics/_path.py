@@ -9,7 +9,6 @@ from typing import Any
 import numpy as np
 
 from ..errors import ConfigError
-from ._contact import contact_wire_chains
 from ._settings import SimulationSettings
 
 
@@ -74,6 +73,8 @@ def run_path(model: Any, settings: SimulationSettings, n_pantographs: int) -> Ru
     """The :class:`RunPath` of ``n_pantographs`` on ``model`` with ``settings``: ``start_x``,
     ``end_x`` and ``evaluation_window`` of the settings, or their defaults (middle of the first and
     of the last span; the stretch without ``evaluation_margin_spans`` spans at each end)."""
+    from ._contact import contact_wire_chains  # numba kernels: not needed for path_for
+
     chains = contact_wire_chains(model)
     sx = getattr(model, "support_x", None)
     lo = min(ch[2][0] for ch in chains) if chains else 0.0

@@ -13,12 +13,13 @@ from typing import Any
 
 from ..config import TableReader
 from ..errors import ConfigError, Problem
-from ._linalg import LINEAR_SOLVERS
 
 __all__ = ["INTEGRATORS", "SETTING_KEYS", "SimulationSettings", "read_simulation_settings"]
 
 #: The values of ``SimulationSettings.integrator``.
 INTEGRATORS = ("newmark", "hht")
+#: The values of ``SimulationSettings.linear_solver`` (``_linalg.py``).
+LINEAR_SOLVERS = ("auto", "band", "skyline")
 
 # ----------------------------------------------------------------- fixed numbers of the strategy
 # Not settings: they change how many operations a step costs, never what a converged step

@@ -47,10 +47,8 @@ from ..config import TableReader, load_toml
 from ..errors import ConfigError, Problem
 from ._path import path_for, run_path
 from ._settings import SimulationSettings, read_simulation_settings
-from ._static import static_contact_state
 from .pantograph import Pantograph, load_pantograph
 from .result import RunResult
-from .simulate import simulate
 
 __all__ = ["Case", "Prepared", "load_case", "read_case_tables", "prepare", "run", "case_path",
            "check_case", "contact_wire_wave_speed", "shipped_cases"]
@@ -370,6 +368,8 @@ def _initial_contact(case: Case, state: Any, mean_speed: float = 0.0, loads: Any
         raise ConfigError(
             f"pantographs start at x = {x0.min():.2f} .. {x0.max():.2f} m, outside the contact "
             f"wire ({lo:.2f} .. {hi:.2f} m)", file=case.file, key="model.start_x")
+    from ._static import static_contact_state  # numba kernels: not needed to read a case
+
     tol = max(0.1 * case.simulation.residual_tolerance, 1e-6)
     return static_contact_state(state.model, state.q, x0, forces,
                                 case.simulation.contact_stiffness, f_extra=f_extra, tolerance=tol)
@@ -408,6 +408,8 @@ def run(
     generated (``pantowind.wind.generate_field``) over the run's duration and drives the
     aerodynamic loads of ``pantowind.aerodynamics`` on the wires and the pantograph uplift law.
     Raises :class:`SimulationError` if the run cannot complete (never a NaN result)."""
+    from .simulate import simulate  # numba kernels: not needed to read a case
+
     case = prepared.case
     sim = case.simulation
     attrs = {

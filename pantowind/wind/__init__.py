@@ -11,26 +11,43 @@ field.layer("contact_wire") -> (3, nx, nt) view; sample_layer(...) numba bilinea
 See docs/wind.md.
 """
 
-from ._export import plot_field_statistics, read_field, write_field
-from ._generate import WindField, direct_coherence_matrix, generate_field, resolve_method
-from ._grid import LAYER_NAMES, LineGrid, PointSet
-from ._kernels import sample_layer
-from ._settings import (
-    WindSettings,
-    builtin_turbulence_presets,
-    load_turbulence_preset,
-    read_wind_settings,
-)
-from ._spectra import (
-    coherence,
-    component_sigma,
-    frequencies,
-    target_spectrum,
-    von_karman_spectrum,
-)
+import importlib
+
+#: Public name -> (submodule, name there); imported on first use (PEP 562), so that
+#: reading an input file does not load the numerical kernels (numba, scipy) behind it.
+_SOURCES = {
+    "LAYER_NAMES": ("._grid", "LAYER_NAMES"),
+    "MAX_MEAN_SPEED": ("._settings", "MAX_MEAN_SPEED"),
+    "intensity_problem": ("._settings", "intensity_problem"),
+    "mean_speed_problem": ("._settings", "mean_speed_problem"),
+    "seed_problem": ("._settings", "seed_problem"),
+    "LineGrid": ("._grid", "LineGrid"),
+    "PointSet": ("._grid", "PointSet"),
+    "WindField": ("._generate", "WindField"),
+    "WindSettings": ("._settings", "WindSettings"),
+    "builtin_turbulence_presets": ("._settings", "builtin_turbulence_presets"),
+    "coherence": ("._spectra", "coherence"),
+    "component_sigma": ("._spectra", "component_sigma"),
+    "direct_coherence_matrix": ("._generate", "direct_coherence_matrix"),
+    "frequencies": ("._spectra", "frequencies"),
+    "generate_field": ("._generate", "generate_field"),
+    "load_turbulence_preset": ("._settings", "load_turbulence_preset"),
+    "plot_field_statistics": ("._export", "plot_field_statistics"),
+    "read_field": ("._export", "read_field"),
+    "read_wind_settings": ("._settings", "read_wind_settings"),
+    "resolve_method": ("._generate", "resolve_method"),
+    "sample_layer": ("._kernels", "sample_layer"),
+    "target_spectrum": ("._spectra", "target_spectrum"),
+    "von_karman_spectrum": ("._spectra", "von_karman_spectrum"),
+    "write_field": ("._export", "write_field"),
+}
 
 __all__ = [
     "LAYER_NAMES",
+    "MAX_MEAN_SPEED",
+    "intensity_problem",
+    "mean_speed_problem",
+    "seed_problem",
     "LineGrid",
     "PointSet",
     "WindField",
@@ -51,3 +68,16 @@ __all__ = [
     "von_karman_spectrum",
     "write_field",
 ]
+
+
+def __getattr__(name: str):
+    source = _SOURCES.get(name)
+    if source is None:
+        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+    value = getattr(importlib.import_module(source[0], __name__), source[1])
+    globals()[name] = value
+    return value
+
+
+def __dir__() -> list[str]:
+    return sorted(set(globals()) | set(__all__))

@@ -276,6 +276,39 @@ class WindSettings:
         return self
 
 
+#: The largest mean wind speed accepted anywhere [m/s]: 10-min means beyond it are a unit
+#: mistake (km/h for m/s), not a crosswind to assess.
+MAX_MEAN_SPEED = 100.0
+#: Seeds (and a campaign's base seed) are integers in [0, SEED_LIMIT).
+SEED_LIMIT = 2**63
+
+
+def mean_speed_problem(u: Any) -> str | None:
+    """What is wrong with ``u`` as a 10-min mean wind speed [m/s] (None: nothing); the one rule
+    of a campaign's ``mean_speeds`` and of ``wind export --wind-speed``."""
+    if not _number(u) or not 0.0 <= u <= MAX_MEAN_SPEED:
+        return f"expected mean wind speeds in m/s (0 <= U <= {MAX_MEAN_SPEED:g})"
+    return None
+
+
+def intensity_problem(i: Any) -> str | None:
+    """What is wrong with ``i`` as a turbulence intensity sigma_u / U (None: nothing)."""
+    if not _number(i) or not 0.0 <= i <= 1.0:
+        return "expected fractions between 0 and 1 (0.15 for 15 %)"
+    return None
+
+
+def seed_problem(seed: Any) -> str | None:
+    """What is wrong with ``seed`` as a seed or base seed (None: nothing)."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < SEED_LIMIT:
+        return "expected an integer 0 <= seed < 2**63"
+    return None
+
+
+def _number(x: Any) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+
+
 def read_wind_settings(reader: TableReader) -> WindSettings:
     """Read the spectral keys of a ``[wind]`` table (``reader`` is that table's reader).
 
