@@ -85,8 +85,11 @@ def check_wind_point(wind_speed: float, turbulence_intensity: float, seed: int) 
 
     problems = [Problem("", key, f"{message}, got {value!r}") for key, value, message in (
         ("--wind-speed", wind_speed, mean_speed_problem(wind_speed)
-         or (None if wind_speed > 0 else "expected U > 0 m/s: a wind field needs a mean wind")),
-        ("--ti", turbulence_intensity, intensity_problem(turbulence_intensity)),
+         or (None if wind_speed > 0 else "expected U > 0 m/s: U = 0 is a run without wind, "
+             "which has no field to export")),
+        ("--ti", turbulence_intensity, intensity_problem(turbulence_intensity)
+         or (None if turbulence_intensity > 0 else "expected I > 0: I = 0 is a run without "
+             "turbulence, which has no field to export")),
         ("--seed", seed, seed_problem(seed)),
     ) if message]
     if problems:
@@ -103,7 +106,7 @@ def wind_group() -> None:
 @click.option("--wind-speed", "wind_speed", type=float, required=True,
               help="10-min mean wind speed U [m/s], 0 < U <= 100")
 @click.option("--ti", "turbulence_intensity", type=float, required=True,
-              help="turbulence intensity I = sigma_u / U, a fraction in [0, 1] (0.15 for 15 %)")
+              help="turbulence intensity I = sigma_u / U, a fraction 0 < I < 1 (0.15 for 15 %)")
 @click.option("--seed", type=int, required=True, help="seed (integer, 0 <= seed < 2**63)")
 @click.option("--out", "out", type=click.Path(dir_okay=False, path_type=Path), required=True,
               help="HDF5 file to write")

@@ -27,7 +27,7 @@ import scipy.fft
 from ..errors import ConfigError, Problem
 from . import _kernels
 from ._grid import LineGrid, PointSet
-from ._settings import COMPONENTS, WindSettings, intensity_problem
+from ._settings import COMPONENTS, WindSettings
 from ._spectra import coherence, coherence_distance, frequencies, target_spectrum
 
 BLOCK = 64  # x positions (or points) per noise stream: fixed, so realisations never depend on it
@@ -180,9 +180,9 @@ def _check_inputs(grid: Any, mean_speed: Any, ti: Any, seed: Any, settings: Wind
     if not _finite(mean_speed) or not mean_speed > 0:
         problems.append(Problem("", "mean_speed", f"expected a positive mean wind speed [m/s], got "
                                 f"{mean_speed!r}"))
-    if intensity_problem(ti):
-        problems.append(Problem("", "turbulence_intensity", f"{intensity_problem(ti)}, got "
-                                f"{ti!r}"))
+    if not _finite(ti) or not 0 < ti < 1:
+        problems.append(Problem("", "turbulence_intensity", f"expected a turbulence intensity in "
+                                f"(0, 1), got {ti!r}"))
     if not isinstance(seed, np.random.SeedSequence) and not (
         isinstance(seed, int | np.integer) and not isinstance(seed, bool) and seed >= 0
     ):

@@ -292,9 +292,10 @@ def mean_speed_problem(u: Any) -> str | None:
 
 
 def intensity_problem(i: Any) -> str | None:
-    """What is wrong with ``i`` as a turbulence intensity sigma_u / U (None: nothing)."""
-    if not _number(i) or not 0.0 <= i <= 1.0:
-        return "expected fractions between 0 and 1 (0.15 for 15 %)"
+    """What is wrong with ``i`` as a turbulence intensity sigma_u / U (None: nothing); 0 is a
+    run without turbulence (a campaign's I = 0), which has no field to generate."""
+    if not _number(i) or not 0.0 <= i < 1.0:
+        return "expected fractions 0 <= I < 1 (0.15 for 15 %)"
     return None
 
 

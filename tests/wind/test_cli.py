@@ -64,7 +64,7 @@ def test_export_bad_input_exit_2(tmp_path):
     out = tmp_path / "w.h5"
     res = _run(tmp_path, CASE, "--wind-speed", "0", "--ti", "0.15", "--seed", "4", "--out",
                str(out))
-    assert res.exit_code == 2 and "mean_speed" in res.output
+    assert res.exit_code == 2 and "[--wind-speed]" in res.output
     res = _run(tmp_path, CASE.replace("length_scale_u = 30.0", "length_scale_uu = 30.0"),
                "--wind-speed", "20", "--ti", "0.15", "--seed", "4", "--out", str(out))
     assert res.exit_code == 2 and "wind.length_scale_uu" in res.output
