@@ -284,7 +284,7 @@ def _read_axes(wind: TableReader) -> WindAxes:
     speeds = wind.number_list("mean_speeds", nonnegative=True, min_length=1)
     intensities = wind.number_list("turbulence_intensities", nonnegative=True, min_length=1)
     realisations = wind.integer("realisations", minimum=1)
-    base_seed = wind.integer("base_seed", nonnegative=True)
+    base_seed = wind.integer("base_seed")  # its range: seed_problem below
     crn = wind.boolean("common_random_numbers", default=False)
     # A missing required key comes back as the reader's sentinel (the problem is recorded).
     speeds = speeds if isinstance(speeds, list) else []

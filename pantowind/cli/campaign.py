@@ -14,6 +14,11 @@ def _fmt(x: float) -> str:
     return f"{x:g}"
 
 
+def _pct(i: float) -> str:
+    """A turbulence intensity as the report shows it (0.1 -> "10 %")."""
+    return f"{100 * i:.3g} %"
+
+
 @click.command("run")
 @click.argument("campaign_file", type=click.Path(dir_okay=False, path_type=Path))
 @click.option(
@@ -151,7 +156,7 @@ def status_command(store_dir: Path) -> None:
     for row in table.itertuples(index=False):
         vcol = f"  {row.variant:{width}}" if many else ""
         click.echo(
-            f"{_fmt(row.wind_speed_mps):>7}  {_fmt(row.turbulence_intensity):>6}{vcol}"
+            f"{_fmt(row.wind_speed_mps):>7}  {_pct(row.turbulence_intensity):>6}{vcol}"
             f"  {row.done:>5}  {row.failed:>6}  {row.missing:>7}  {row.total:>5}"
         )
     vpad = f"  {'':{width}}" if many else ""
@@ -164,7 +169,7 @@ def status_command(store_dir: Path) -> None:
     for row in failed.head(20).itertuples(index=False):
         vtext = f" variant={row.variant}" if many else ""
         click.echo(f"failed {row.job_id} U={_fmt(row.wind_speed_mps)} "
-                   f"I={_fmt(row.turbulence_intensity)}{vtext} r={row.realisation}: {row.error}")
+                   f"I={_pct(row.turbulence_intensity)}{vtext} r={row.realisation}: {row.error}")
     if len(failed) > 20:
         click.echo(f"... and {len(failed) - 20} more failed jobs")
 
