@@ -103,9 +103,9 @@ def test_cli_exit_codes_and_status(write_campaign, tmp_path):
                             timeout=60)
     assert status.returncode == 0
     lines = status.stdout.splitlines()
-    rows = {tuple(ln.split()[:2]): ln.split()[2:] for ln in lines[2:6]}
-    assert rows[("20", "0.1")] == ["2", "0", "0", "2"]
-    assert rows[("30", "0.2")] == ["0", "2", "0", "2"]
+    rows = {tuple(ln.split()[:3]): ln.split()[3:] for ln in lines[2:6]}  # U, I as "10 %"
+    assert rows[("20", "10", "%")] == ["2", "0", "0", "2"]
+    assert rows[("30", "20", "%")] == ["0", "2", "0", "2"]
     assert lines[6].split() == ["all", "4", "4", "0", "8"]
     dry = subprocess.run([*CLI, "run", str(path), "--out", str(out), "--dry-run"],
                          capture_output=True, text=True, env=env, timeout=60)
