@@ -711,6 +711,13 @@ class StoreWriter:
 
 
 # ---------------------------------------------------------------------------- read-only view
+#: The columns of :meth:`Store.jobs` and :meth:`Store.status_table`.
+JOB_ROW_KEYS = ("job_id", "wind_speed_mps", "turbulence_intensity", "variant", "realisation",
+                "seed", "status", "error", "elapsed_s")
+STATUS_ROW_KEYS = ("wind_speed_mps", "turbulence_intensity", "variant", "done", "failed",
+                   "missing", "total")
+
+
 class Store:
     """Read-only view of a campaign store (safe while a run is writing it).
 
@@ -761,6 +768,10 @@ class Store:
         variant, realisation, seed, status ("done"|"failed"|"missing"), error, elapsed_s``."""
         import pandas as pd
 
+        return pd.DataFrame(self.job_rows(), columns=list(JOB_ROW_KEYS))
+
+    def job_rows(self) -> list[dict[str, Any]]:
+        """The rows of :meth:`jobs` as dicts (keys :data:`JOB_ROW_KEYS`), without pandas."""
         rows = scan_records(self.path)
         out = []
         for job in self.expected_jobs():
@@ -778,37 +789,30 @@ class Store:
                     "elapsed_s": row["elapsed_s"] if row else float("nan"),
                 }
             )
-        columns = [
-            "job_id", "wind_speed_mps", "turbulence_intensity", "variant", "realisation", "seed",
-            "status", "error", "elapsed_s",
-        ]
-        return pd.DataFrame(out, columns=columns)
+        return out
 
     def status_table(self) -> Any:
         """pandas DataFrame per (U, I, variant): ``done, failed, missing, total`` (variants in
         the campaign's order)."""
         import pandas as pd
 
-        df = self.jobs()
-        if df.empty:
-            return pd.DataFrame(columns=["wind_speed_mps", "turbulence_intensity", "variant",
-                                         "done", "failed", "missing", "total"])
-        df["variant"] = pd.Categorical(df["variant"], categories=list(self.variant_names),
-                                       ordered=True)
-        counts = (
-            df.groupby(["wind_speed_mps", "turbulence_intensity", "variant", "status"],
-                       sort=False, observed=True)
-            .size()
-            .unstack("status", fill_value=0)
-        )
-        for col in ("done", "failed", "missing"):
-            if col not in counts:
-                counts[col] = 0
-        counts = counts[["done", "failed", "missing"]].sort_index()
-        counts["total"] = counts.sum(axis=1)
-        out = counts.reset_index()
-        out["variant"] = out["variant"].astype(str)
-        return out
+        return pd.DataFrame(self.status_rows(), columns=list(STATUS_ROW_KEYS))
+
+    def status_rows(self) -> list[dict[str, Any]]:
+        """The rows of :meth:`status_table` as dicts (keys :data:`STATUS_ROW_KEYS`), sorted by U,
+        I and the campaign's order of variants, without pandas."""
+        order = {name: k for k, name in enumerate(self.variant_names)}
+        counts: dict[tuple[float, float, str], dict[str, int]] = {}
+        for job in self.job_rows():
+            key = (job["wind_speed_mps"], job["turbulence_intensity"], job["variant"])
+            c = counts.setdefault(key, {"done": 0, "failed": 0, "missing": 0})
+            c[job["status"]] += 1
+        return [
+            {"wind_speed_mps": u, "turbulence_intensity": i, "variant": v, **c,
+             "total": sum(c.values())}
+            for (u, i, v), c in sorted(counts.items(),
+                                       key=lambda kv: (kv[0][0], kv[0][1], order[kv[0][2]]))
+        ]
 
     def record_path(self, job_id: str) -> Path:
         path = self.path / JOBS / f"{job_id}.h5"

@@ -6,6 +6,7 @@ import os
 import signal
 import sys
 from pathlib import Path
+from types import SimpleNamespace
 
 import click
 
@@ -143,7 +144,7 @@ def status_command(store_dir: Path) -> None:
     from ..campaign import open_store
 
     store = open_store(store_dir)
-    table = store.status_table()
+    table = store.status_rows()  # plain rows: status loads no pandas
     many = len(store.variant_names) > 1
     click.echo(f"campaign {store.name}  fingerprint {store.fingerprint[:16]}  "
                f"pantowind {store.package_version}")
@@ -153,20 +154,20 @@ def status_command(store_dir: Path) -> None:
     vhead = f"  {'variant':{width}}" if many else ""
     click.echo(f"{'U_mps':>7}  {'I':>6}{vhead}  {'done':>5}  {'failed':>6}  {'pending':>7}  "
                f"{'total':>5}")
-    for row in table.itertuples(index=False):
+    for row in (SimpleNamespace(**r) for r in table):
         vcol = f"  {row.variant:{width}}" if many else ""
         click.echo(
             f"{_fmt(row.wind_speed_mps):>7}  {_pct(row.turbulence_intensity):>6}{vcol}"
             f"  {row.done:>5}  {row.failed:>6}  {row.missing:>7}  {row.total:>5}"
         )
     vpad = f"  {'':{width}}" if many else ""
+    total = {k: sum(r[k] for r in table) for k in ("done", "failed", "missing", "total")}
     click.echo(
-        f"{'all':>7}  {'':>6}{vpad}  {table['done'].sum():>5}  {table['failed'].sum():>6}"
-        f"  {table['missing'].sum():>7}  {table['total'].sum():>5}"
+        f"{'all':>7}  {'':>6}{vpad}  {total['done']:>5}  {total['failed']:>6}"
+        f"  {total['missing']:>7}  {total['total']:>5}"
     )
-    jobs = store.jobs()
-    failed = jobs[jobs.status == "failed"]
-    for row in failed.head(20).itertuples(index=False):
+    failed = [SimpleNamespace(**r) for r in store.job_rows() if r["status"] == "failed"]
+    for row in failed[:20]:
         vtext = f" variant={row.variant}" if many else ""
         click.echo(f"failed {row.job_id} U={_fmt(row.wind_speed_mps)} "
                    f"I={_pct(row.turbulence_intensity)}{vtext} r={row.realisation}: {row.error}")
