@@ -6,14 +6,15 @@ Usage: ``.venv/bin/python benchmarks/bench_cli_latency.py [--store runs/smoke]
 ``make smoke`` (or ``pantowind run campaigns/smoke.toml --out runs/smoke``); the baseline a git
 revision or a checkout (``git worktree add /tmp/base REV``). Each command runs in
 a fresh process (``python -m pantowind.cli``), baseline and this tree one after the other, after
-one warm-up run each (byte-compilation); printed: min and median wall [s] and the ratio of the
-minima (baseline / this tree).
+one warm-up run each (byte-compilation); printed: min and median wall [s], min CPU time (user +
+system) [s], and the ratios of the minima (baseline / this tree).
 """
 
 from __future__ import annotations
 
 import argparse
 import io
+import resource
 import statistics
 import subprocess
 import sys
@@ -46,14 +47,17 @@ def extract(rev: str) -> str:
     return str(folder)
 
 
-def wall(tree: str, args: list[str]) -> float:
+def wall(tree: str, args: list[str]) -> tuple[float, float]:
+    """(wall, CPU user + system) [s] of one run of the CLI with ``args``."""
+    r0 = resource.getrusage(resource.RUSAGE_CHILDREN)
     t0 = time.perf_counter()
     proc = subprocess.run([sys.executable, "-c", SHIM, tree, *args], cwd=ROOT,
                           capture_output=True, text=True)
     dt = time.perf_counter() - t0
+    r1 = resource.getrusage(resource.RUSAGE_CHILDREN)
     if proc.returncode != 0:
         raise SystemExit(f"{' '.join(args)} exited {proc.returncode}: {proc.stderr[-400:]}")
-    return dt
+    return dt, (r1.ru_utime - r0.ru_utime) + (r1.ru_stime - r0.ru_stime)
 
 
 def main() -> int:
@@ -77,21 +81,24 @@ def main() -> int:
     if args.baseline:
         tree = args.baseline if Path(args.baseline).is_dir() else extract(args.baseline)
         trees = {f"baseline {Path(args.baseline).name}": tree, **trees}
-    times: dict[tuple[str, str], list[float]] = {}
+    times: dict[tuple[str, str], list[tuple[float, float]]] = {}
     for label, cmd in commands.items():
         for tree in trees.values():
             wall(tree, cmd)  # warm-up: byte-compilation, file cache
         for _ in range(args.repeat):
             for name, tree in trees.items():
                 times.setdefault((label, name), []).append(wall(tree, cmd))
-    print(f"{'command':16} {'tree':28} {'min [s]':>8} {'median [s]':>10}")
+    print(f"{'command':16} {'tree':28} {'wall min':>9} {'median':>7} {'CPU min':>8} [s]")
     for label in commands:
         for name in trees:
-            t = times[(label, name)]
-            print(f"{label:16} {name:28} {min(t):8.2f} {statistics.median(t):10.2f}")
+            w, c = zip(*times[(label, name)], strict=True)
+            print(f"{label:16} {name:28} {min(w):9.2f} {statistics.median(w):7.2f} "
+                  f"{min(c):8.2f}")
         if args.baseline:
-            base, new = (min(times[(label, n)]) for n in trees)
-            print(f"{label:16} {'ratio baseline / this tree':28} {base / new:8.2f}")
+            (wb, cb), (wn, cn) = ((min(t[0] for t in times[(label, n)]),
+                                   min(t[1] for t in times[(label, n)])) for n in trees)
+            print(f"{label:16} {'ratio baseline / this tree':28} {wb / wn:9.2f} {'':7} "
+                  f"{cb / cn:8.2f}")
     return 0
 
 
