@@ -105,6 +105,8 @@ class DynamicsExecutor:
         wind_settings = None
         if hasattr(wind_pkg, "read_wind_settings"):
             wind_settings = wind_pkg.read_wind_settings(wind)
+            if case is not None and not root.problems:
+                _check_wind(case, wind_settings, wind)
         else:
             root.error("wind", "pantowind.wind.read_wind_settings is not available in this build")
 
@@ -216,6 +218,28 @@ def _check_catenary(case: Any, root: TableReader) -> None:
         for p in exc.problems:
             root.problems.append(Problem(p.file or root.file, p.key or "model.catenary",
                                          p.message))
+
+
+def _check_wind(case: Any, settings: Any, wind: TableReader) -> None:
+    """What every turbulent job would otherwise find (cheap: the settings and the design's file):
+    a wind record shorter than the run, a method or a grid spacing that cannot draw the field at
+    one of the campaign's mean speeds. Problems go into ``wind``."""
+    from ..dynamics import design_path
+    from ..wind import line_field_problems
+
+    speeds = wind.data.get("mean_speeds") or []
+    if not any(i > 0 for i in wind.data.get("turbulence_intensities") or []):
+        return  # no job draws a field
+    duration = design_path(case).duration(case.train_speed) + 2 * case.simulation.time_step
+    if duration > settings.record_duration - settings.time_step:
+        wind.error("record_duration", f"the run lasts {duration:.2f} s (its path at "
+                   f"{case.train_speed_kmh:g} km/h) but the wind record only "
+                   f"{settings.record_duration:g} s: give a record_duration longer than the run")
+    keys = {"grid.spacing": "grid_spacing", "wind.method": "method"}
+    for u in sorted({u for u in speeds if u > 0}):
+        for key, message in line_field_problems(settings, u, settings.grid_spacing):
+            wind.error(keys.get(key, key), message)
+            return  # the smallest speed is the one that matters (or the method, at every U)
 
 
 def _without_file_keys(obj: Any) -> Any:

@@ -15,7 +15,7 @@ _SOURCES = {
     "static_contact_state": "_static",
     "Case": "case", "Prepared": "case", "load_case": "case", "prepare": "case",
     "read_case_tables": "case", "run": "case", "case_path": "case", "check_case": "case",
-    "contact_wire_wave_speed": "case", "shipped_cases": "case",
+    "contact_wire_wave_speed": "case", "design_path": "case", "shipped_cases": "case",
     "MovingForce": "loads",
     "AerodynamicUplift": "pantograph", "Pantograph": "pantograph",
     "available_pantographs": "pantograph", "load_pantograph": "pantograph",

@@ -51,7 +51,7 @@ from .pantograph import Pantograph, load_pantograph
 from .result import RunResult
 
 __all__ = ["Case", "Prepared", "load_case", "read_case_tables", "prepare", "run", "case_path",
-           "check_case", "contact_wire_wave_speed", "shipped_cases"]
+           "check_case", "contact_wire_wave_speed", "design_path", "shipped_cases"]
 
 #: Fraction of the contact wire's wave speed above which a run is refused (EN 50119 recommends
 #: staying below 0.7; at 1.0 the wire cannot carry the wave ahead of the pantograph).
@@ -226,6 +226,20 @@ def read_case_tables(reader: TableReader, base_dir: str | Path | None = None) ->
     return case
 
 
+def design_path(case: Case, design: Any = None) -> Any:
+    """The :class:`RunPath` of ``case`` from its catenary design (``load_design`` when None),
+    without building the model: the same path :func:`run` takes on the model."""
+    if design is None:
+        from ..catenary import load_design
+
+        design = load_design(case.catenary)
+    lo = min(float(lay.support_x[0]) for lay in design.layouts)
+    hi = max(float(lay.support_x[-1]) for lay in design.layouts)
+    inner = np.concatenate([np.asarray(lay.support_x, dtype=float)[1:-1]
+                            for lay in design.layouts])  # the steady arms of the model
+    return path_for((lo, hi), inner, case.simulation, len(case.pantographs))
+
+
 def check_case(case: Case) -> list[Problem]:
     """The checks :func:`prepare` and a run make that need only the catenary design's TOML, not
     the model: the train speed against the contact wire's wave speed sqrt(T / rho_A), and the run's
@@ -243,11 +257,7 @@ def check_case(case: Case) -> list[Problem]:
     if case.train_speed >= WAVE_SPEED_LIMIT * wave:
         problems.append(Problem(case.file, "model.train_speed_kmh", _wave_speed_message(
             case.train_speed_kmh, wave)))
-    lo = min(float(lay.support_x[0]) for lay in design.layouts)
-    hi = max(float(lay.support_x[-1]) for lay in design.layouts)
-    inner = np.concatenate([np.asarray(lay.support_x, dtype=float)[1:-1]
-                            for lay in design.layouts])  # the steady arms of the model
-    path = path_for((lo, hi), inner, case.simulation, len(case.pantographs))
+    path = design_path(case, design)
     try:
         path.check(case.train_speed, case.simulation.end_x is not None)
     except ConfigError as exc:

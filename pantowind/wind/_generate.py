@@ -27,7 +27,7 @@ import scipy.fft
 from ..errors import ConfigError, Problem
 from . import _kernels
 from ._grid import LineGrid, PointSet
-from ._settings import COMPONENTS, WindSettings
+from ._settings import COMPONENTS, WindSettings, line_field_problems
 from ._spectra import coherence, coherence_distance, frequencies, target_spectrum
 
 BLOCK = 64  # x positions (or points) per noise stream: fixed, so realisations never depend on it
@@ -196,18 +196,12 @@ def _check_inputs(grid: Any, mean_speed: Any, ti: Any, seed: Any, settings: Wind
     if method in ("markov", "circulant") and not isinstance(grid, LineGrid):
         problems.append(Problem("", "wind.method", f"method {method!r} needs a LineGrid; use "
                                 "'direct' for a general point set"))
-    if method == "markov" and settings.coherence != "separable":
+    if method == "markov" and settings.coherence != "separable" and not isinstance(grid, LineGrid):
         problems.append(Problem("", "wind.method", "method 'markov' is exact only for coherence = "
                                 "'separable'; use 'circulant' or 'direct' for 'davenport'"))
     if isinstance(grid, LineGrid) and not problems:
-        limit = mean_speed / (2.0 * settings.max_frequency)
-        if grid.spacing > limit * (1 + 1e-12):
-            problems.append(Problem(
-                "", "grid.spacing",
-                f"a spacing of {grid.spacing:g} m cannot resolve max_frequency = "
-                f"{settings.max_frequency:g} Hz at U = {mean_speed:g} m/s: the gust wavelength "
-                f"U/f = {mean_speed / settings.max_frequency:g} m needs spacing <= {limit:g} m "
-                f"(reduce the spacing or wind.max_frequency)"))
+        problems.extend(Problem("", key, message) for key, message in
+                        line_field_problems(settings, mean_speed, grid.spacing))
     if problems:
         raise ConfigError(problems)
     return method

@@ -306,6 +306,30 @@ def seed_problem(seed: Any) -> str | None:
     return None
 
 
+def line_field_problems(settings: WindSettings, mean_speed: float,
+                        spacing: float) -> list[tuple[str, str]]:
+    """``(key, message)`` of what keeps ``generate_field`` from drawing a field at the mean speed
+    ``mean_speed`` [m/s] on a line grid of ``spacing`` [m] with ``settings`` (valid ones): the
+    Markov method with a coherence it is not exact for, and a spacing too coarse for
+    ``max_frequency`` (the gust wavelength U / f needs two points). Checked by ``generate_field``
+    and, before anything runs, for every mean speed of a campaign."""
+    out = []
+    method = settings.method
+    if method == "auto":
+        method = "markov" if settings.coherence == "separable" else "circulant"
+    if method == "markov" and settings.coherence != "separable":
+        out.append(("wind.method", "method 'markov' is exact only for coherence = 'separable'; "
+                    "use 'circulant' or 'direct' for 'davenport'"))
+    limit = mean_speed / (2.0 * settings.max_frequency)
+    if not out and spacing > limit * (1 + 1e-12):
+        out.append(("grid.spacing",
+                    f"a spacing of {spacing:g} m cannot resolve max_frequency = "
+                    f"{settings.max_frequency:g} Hz at U = {mean_speed:g} m/s: the gust wavelength "
+                    f"U/f = {mean_speed / settings.max_frequency:g} m needs spacing <= {limit:g} m "
+                    f"(reduce the spacing or wind.max_frequency)"))
+    return out
+
+
 def _number(x: Any) -> bool:
     return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
 

@@ -287,3 +287,24 @@ def test_dry_run_and_status_load_no_numba_scipy_stats_or_matplotlib(tiny_store, 
                          cwd=REPO, timeout=120)
     assert res.returncode == 0, res.stderr
     assert "heavy: []" in res.stdout
+
+
+# ------------------------------------------- 1. what every turbulent job would find, found first
+@pytest.mark.parametrize(("extra", "line_end"), [
+    ("record_duration = 1.0", "[wind.record_duration] the run lasts 2.16 s (its path at 300 km/h) "
+     "but the wind record only 1 s: give a record_duration longer than the run"),
+    ("grid_spacing = 50.0", "[wind.grid_spacing] a spacing of 50 m cannot resolve max_frequency = "
+     "2.5 Hz at U = 15 m/s: the gust wavelength U/f = 6 m needs spacing <= 3 m (reduce the "
+     "spacing or wind.max_frequency)"),
+    ('coherence = "davenport"\nmethod = "markov"', "[wind.method] method 'markov' is exact only "
+     "for coherence = 'separable'; use 'circulant' or 'direct' for 'davenport'"),
+])
+def test_a_wind_setting_no_job_could_use_is_refused_by_dry_run(tmp_path, extra, line_end):
+    # smoke: 180 m at 300 km/h = 2.16 s (with the two extra steps of 1 ms), U = 15 and 25 m/s,
+    # max_frequency 2.5 Hz (pantowind/data/wind/generator.toml): spacing <= 15 / 5 = 3 m
+    path = smoke_with(tmp_path, "common_random_numbers = false",
+                      f"common_random_numbers = false\n{extra}")
+    res = cli("run", path, "--out", tmp_path / "store", "--dry-run")
+    assert res.exit_code == 2
+    (line,) = error_lines(res.output)
+    assert line.endswith(line_end)
