@@ -272,7 +272,7 @@ def test_status_shows_intensities_as_the_report_does(tmp_path, monkeypatch):
     ["run", str(SMOKE), "--dry-run", "--out", "{tmp}/store"],
     ["status", "{store}"],
 ])
-def test_dry_run_and_status_load_no_numba_scipy_stats_or_matplotlib(tiny_store, tmp_path, args):
+def test_dry_run_and_status_load_no_numba_scipy_matplotlib_or_pandas(tiny_store, tmp_path, args):
     _path, store = tiny_store
     argv = [a.format(tmp=tmp_path, store=store) for a in args]
     code = (
@@ -280,7 +280,7 @@ def test_dry_run_and_status_load_no_numba_scipy_stats_or_matplotlib(tiny_store, 
         "from pantowind.cli import main\n"
         f"try:\n    main({argv!r})\nexcept SystemExit as e:\n    assert not e.code, e.code\n"
         "finally:\n"
-        "    heavy = [m for m in ('numba', 'scipy.stats', 'matplotlib') if m in sys.modules]\n"
+        "    heavy = [m for m in ('numba', 'scipy', 'matplotlib', 'pandas') if m in sys.modules]\n"
         "    print('heavy:', heavy)\n"
     )
     res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
