@@ -72,6 +72,8 @@ def run_command(
     from ..campaign import load_campaign, plan, run_campaign
     from ..errors import Interrupted, RunStopped
 
+    if scheduler and backend != "dask":  # before --dry-run: it makes the checks a run makes
+        raise click.UsageError("--scheduler needs --backend dask")
     campaign = load_campaign(campaign_file)
     out = out_dir if out_dir is not None else Path("runs") / campaign.name
     if dry_run:
@@ -94,8 +96,6 @@ def run_command(
         counts = {s: sum(p.status == s for p in planned) for s in shown}
         click.echo(", ".join(f"{v} {k}" for k, v in counts.items()))
         return
-    if scheduler and backend != "dask":
-        raise click.UsageError("--scheduler needs --backend dask")
     try:
         summary = run_campaign(
             campaign,

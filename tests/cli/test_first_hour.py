@@ -308,3 +308,9 @@ def test_a_wind_setting_no_job_could_use_is_refused_by_dry_run(tmp_path, extra, 
     assert res.exit_code == 2
     (line,) = error_lines(res.output)
     assert line.endswith(line_end)
+
+
+def test_dry_run_refuses_the_options_a_run_refuses(tmp_path):
+    res = cli("run", SMOKE, "--out", tmp_path / "store", "--dry-run", "--scheduler", "tcp://h:1")
+    assert res.exit_code == 2
+    assert "Error: --scheduler needs --backend dask" in res.output
