@@ -78,22 +78,17 @@ def _grid_from_catenary(name: str, toml_path: Path, spacing: float, root: TableR
 
 
 def check_wind_point(wind_speed: float, turbulence_intensity: float, seed: int) -> None:
-    """The options of ``wind export`` by the rules a campaign's [wind] axes follow
-    (:mod:`pantowind.wind`); a field also needs U > 0."""
+    """The options of ``wind export`` by the rules of :func:`pantowind.wind.field_point_problems`
+    (those of a campaign's [wind] axes), named by the option."""
     from ..errors import Problem
-    from ..wind import intensity_problem, mean_speed_problem, seed_problem
+    from ..wind import field_point_problems
 
-    problems = [Problem("", key, f"{message}, got {value!r}") for key, value, message in (
-        ("--wind-speed", wind_speed, mean_speed_problem(wind_speed)
-         or (None if wind_speed > 0 else "expected U > 0 m/s: U = 0 is a run without wind, "
-             "which has no field to export")),
-        ("--ti", turbulence_intensity, intensity_problem(turbulence_intensity)
-         or (None if turbulence_intensity > 0 else "expected I > 0: I = 0 is a run without "
-             "turbulence, which has no field to export")),
-        ("--seed", seed, seed_problem(seed)),
-    ) if message]
+    options = {"mean_speed": ("--wind-speed", wind_speed),
+               "turbulence_intensity": ("--ti", turbulence_intensity), "seed": ("--seed", seed)}
+    problems = field_point_problems(wind_speed, turbulence_intensity, seed)
     if problems:
-        raise ConfigError(problems)
+        raise ConfigError([Problem("", options[k][0], f"{m}, got {options[k][1]!r}")
+                           for k, m in problems.items()])
 
 
 @click.group(name="wind")

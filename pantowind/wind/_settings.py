@@ -306,6 +306,26 @@ def seed_problem(seed: Any) -> str | None:
     return None
 
 
+def field_point_problems(mean_speed: Any, turbulence_intensity: Any,
+                         seed: Any) -> dict[str, str]:
+    """What keeps (U [m/s], I, seed) from being one field's point: the rules of a campaign's
+    axes (:func:`mean_speed_problem`, :func:`intensity_problem`, :func:`seed_problem`) and, for a
+    field, U > 0 and I > 0. ``{"mean_speed" | "turbulence_intensity" | "seed": message}``."""
+    out = {}
+    u, i = mean_speed, turbulence_intensity
+    message = mean_speed_problem(u) or (None if u > 0 else "expected U > 0 m/s: U = 0 is a run "
+                                        "without wind, which has no field")
+    if message:
+        out["mean_speed"] = message
+    message = intensity_problem(i) or (None if i > 0 else "expected I > 0: I = 0 is a run "
+                                       "without turbulence, which has no field")
+    if message:
+        out["turbulence_intensity"] = message
+    if seed_problem(seed):
+        out["seed"] = seed_problem(seed)
+    return out
+
+
 def line_field_problems(settings: WindSettings, mean_speed: float,
                         spacing: float) -> list[tuple[str, str]]:
     """``(key, message)`` of what keeps ``generate_field`` from drawing a field at the mean speed

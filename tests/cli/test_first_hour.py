@@ -235,7 +235,8 @@ def test_intensity_zero_is_explained_by_export_and_accepted_by_a_campaign(tmp_pa
     res = export(tmp_path, "--wind-speed", "20", "--ti", "0", "--seed", "1")
     assert res.exit_code == 2
     (line,) = error_lines(res.output)
-    assert line.startswith("error: [--ti] expected I > 0: I = 0 is a run without turbulence")
+    assert line.startswith("error: [--ti] expected I > 0: I = 0 is a run without turbulence, "
+                           "which has no field")
     path = smoke_with(tmp_path, "turbulence_intensities = [0.10, 0.20]",
                       "turbulence_intensities = [0.0, 0.20]")
     assert cli("run", path, "--out", tmp_path / "s", "--dry-run").exit_code == 0
