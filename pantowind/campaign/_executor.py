@@ -122,8 +122,12 @@ class DynamicsExecutor:
         return DynamicsConfig(case, wind_settings, assessment_settings)
 
     def warm_up(self) -> None:
-        """Import the physics in a fresh worker process (before its first job arrives)."""
-        from .. import aerodynamics, catenary, dynamics, wind  # noqa: F401
+        """Import the physics in a fresh worker process (before its first job arrives); the
+        packages import their names on first use, so the names a job uses are imported here."""
+        from ..aerodynamics import WindLoads, mean_wind_static_state  # noqa: F401
+        from ..catenary import build_model, find_static_state  # noqa: F401
+        from ..dynamics import run, simulate  # noqa: F401
+        from ..wind import LineGrid, generate_field  # noqa: F401
 
     def describe(self, config: DynamicsConfig) -> Any:
         """Resolved case (with the catenary design's content, not only its name), wind and
