@@ -490,10 +490,13 @@ def _diff(old: Any, new: Any, path: str, out: list[str], limit: int = 12) -> Non
         out.append(f"{path or '(root)'}: was {json.dumps(old)[:80]}, now {json.dumps(new)[:80]}")
 
 
-def _assessment_only_hint(diffs: list[str], store_dir: Path, campaign: Campaign) -> str:
+def _assessment_only_hint(manifest: dict[str, Any], store_dir: Path, campaign: Campaign) -> str:
     """The next step when only the ``[assessment]`` table changed (thresholds, filter): the
     report applies another assessment to the stored runs without running anything."""
-    if not diffs or not all(d.startswith("physics.assessment") for d in diffs):
+    diffs: list[str] = []  # all of them, not only the ones printed
+    _diff(manifest.get("resolved"), canonical(campaign.fingerprint_content()), "", diffs,
+          limit=1_000_000)
+    if not diffs or not all(d.startswith("physics.assessment.") for d in diffs):
         return ""
     return (f". Only [assessment] changed, which needs no new run: `pantowind report {store_dir} "
             f"--assessment {campaign.path}` applies it to the stored runs")
@@ -538,7 +541,7 @@ def check_compatible(store_dir: Path, manifest: dict[str, Any], campaign: Campai
             "the campaign changed since this store was written (fingerprint "
             f"{manifest['fingerprint'][:12]} -> {campaign.fingerprint[:12]}): "
             + ("; ".join(diffs) if diffs else "resolved configuration differs")
-            + _assessment_only_hint(diffs, store_dir, campaign)
+            + _assessment_only_hint(manifest, store_dir, campaign)
         )
     old = _axes_from(manifest["axes"])
     new = campaign.axes
