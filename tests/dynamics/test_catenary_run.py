@@ -63,9 +63,9 @@ def test_bad_input_is_a_config_error():
     read_case_tables(r)
     with pytest.raises(ConfigError, match=r"bad.toml: \[simulation.time_step\]"):
         r.finish()
-    case = _case(start_x=-50.0)
-    with pytest.raises(ConfigError, match="outside the contact wire"):
-        prepare(case)
+    with pytest.raises(ConfigError, match="outside the contact wire"):  # found when read
+        prepare(_case(start_x=-50.0))
+    case = _case()
     r = TableReader({"model": {"catenary": "benchmark-simple", "pantographs": ["sss400-cc378"],
                                "train_speed_kmh": 300.0}}, file="law.toml")
     read_case_tables(r)
