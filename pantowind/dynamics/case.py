@@ -113,8 +113,8 @@ def case_path(name_or_path: str | Path) -> Path:
     p = Path(name_or_path)
     if p.exists():
         return p
-    shipped = Path(str(resources.files("pantowind.data") / "cases" / f"{p.stem}.toml"))
-    if len(p.parts) == 1 and shipped.exists():
+    shipped = Path(str(resources.files("pantowind.data") / "cases" / f"{p.name}.toml"))
+    if len(p.parts) == 1 and not p.suffix and shipped.exists():
         return shipped
     raise ConfigError(f"file not found: {p}; give a case file, or the name of a shipped case: "
                       f"{', '.join(shipped_cases())}", file=str(p))
