@@ -119,6 +119,8 @@ class DynamicsExecutor:
             assessment_settings = assessment.AssessmentSettings()
         else:
             root.ignore("assessment")
+        if case is not None and assessment_settings is not None and not root.problems:
+            _check_filter(case, assessment_settings, root)
         return DynamicsConfig(case, wind_settings, assessment_settings)
 
     def warm_up(self) -> None:
@@ -244,6 +246,19 @@ def _check_wind(case: Any, settings: Any, wind: TableReader) -> None:
         for key, message in line_field_problems(settings, u, settings.grid_spacing):
             wind.error(keys.get(key, key), message)
             return  # the smallest speed is the one that matters (or the method, at every U)
+
+
+def _check_filter(case: Any, settings: Any, root: TableReader) -> None:
+    """The statistics of every job low-pass filter the contact force at ``filter_cutoff_hz``,
+    which must lie below the Nyquist frequency of the recorded samples."""
+    sim = case.simulation
+    interval = sim.record_interval or sim.time_step  # s between recorded samples
+    cutoff = getattr(settings, "filter_cutoff_hz", None)
+    if cutoff is not None and not cutoff < 0.5 / interval:
+        root.error("record.interval", f"a record interval of {interval:g} s samples at "
+                   f"{1 / interval:g} Hz, too coarse for the contact-force filter at "
+                   f"{cutoff:g} Hz ([assessment] filter_cutoff_hz): give an interval below "
+                   f"1 / (2 x {cutoff:g} Hz) = {0.5 / cutoff:g} s")
 
 
 def _without_file_keys(obj: Any) -> Any:

@@ -315,3 +315,15 @@ def test_dry_run_refuses_the_options_a_run_refuses(tmp_path):
     res = cli("run", SMOKE, "--out", tmp_path / "store", "--dry-run", "--scheduler", "tcp://h:1")
     assert res.exit_code == 2
     assert "Error: --scheduler needs --backend dask" in res.output
+
+
+def test_a_record_interval_too_coarse_for_the_filter_is_refused_by_dry_run(tmp_path):
+    # 0.025 s samples at 40 Hz: Nyquist 20 Hz, not above the 20 Hz cut-off (EN 50317)
+    path = smoke_with(tmp_path, "interval = 0.002 ", "interval = 0.025 ")
+    res = cli("run", path, "--out", tmp_path / "store", "--dry-run")
+    assert res.exit_code == 2
+    (line,) = error_lines(res.output)
+    assert "[record.interval] a record interval of 0.025 s samples at 40 Hz" in line
+    assert "give an interval below 1 / (2 x 20 Hz) = 0.025 s" in line
+    path = smoke_with(tmp_path, "interval = 0.002 ", "interval = 0.02  ", name="ok.toml")
+    assert cli("run", path, "--out", tmp_path / "store", "--dry-run").exit_code == 0
