@@ -105,6 +105,8 @@ class DynamicsExecutor:
         wind_settings = None
         if hasattr(wind_pkg, "read_wind_settings"):
             wind_settings = wind_pkg.read_wind_settings(wind)
+            if case is not None and not root.problems:
+                _check_wind(case, wind_settings, wind)
         else:
             root.error("wind", "pantowind.wind.read_wind_settings is not available in this build")
 
@@ -117,11 +119,17 @@ class DynamicsExecutor:
             assessment_settings = assessment.AssessmentSettings()
         else:
             root.ignore("assessment")
+        if case is not None and assessment_settings is not None and not root.problems:
+            _check_filter(case, assessment_settings, root)
         return DynamicsConfig(case, wind_settings, assessment_settings)
 
     def warm_up(self) -> None:
-        """Import the physics in a fresh worker process (before its first job arrives)."""
-        from .. import aerodynamics, catenary, dynamics, wind  # noqa: F401
+        """Import the physics in a fresh worker process (before its first job arrives); the
+        packages import their names on first use, so the names a job uses are imported here."""
+        from ..aerodynamics import WindLoads, mean_wind_static_state  # noqa: F401
+        from ..catenary import build_model, find_static_state  # noqa: F401
+        from ..dynamics import run, simulate  # noqa: F401
+        from ..wind import LineGrid, generate_field  # noqa: F401
 
     def describe(self, config: DynamicsConfig) -> Any:
         """Resolved case (with the catenary design's content, not only its name), wind and
@@ -216,6 +224,41 @@ def _check_catenary(case: Any, root: TableReader) -> None:
         for p in exc.problems:
             root.problems.append(Problem(p.file or root.file, p.key or "model.catenary",
                                          p.message))
+
+
+def _check_wind(case: Any, settings: Any, wind: TableReader) -> None:
+    """What every turbulent job would otherwise find (cheap: the settings and the design's file):
+    a wind record shorter than the run, a method or a grid spacing that cannot draw the field at
+    one of the campaign's mean speeds. Problems go into ``wind``."""
+    from ..dynamics import design_path
+    from ..wind import line_field_problems
+
+    speeds = wind.data.get("mean_speeds") or []
+    if not any(i > 0 for i in wind.data.get("turbulence_intensities") or []):
+        return  # no job draws a field
+    duration = design_path(case).duration(case.train_speed) + 2 * case.simulation.time_step
+    if duration > settings.record_duration - settings.time_step:
+        wind.error("record_duration", f"the run lasts {duration:.2f} s (its path at "
+                   f"{case.train_speed_kmh:g} km/h) but the wind record only "
+                   f"{settings.record_duration:g} s: give a record_duration longer than the run")
+    keys = {"grid.spacing": "grid_spacing", "wind.method": "method"}
+    for u in sorted({u for u in speeds if u > 0}):
+        for key, message in line_field_problems(settings, u, settings.grid_spacing):
+            wind.error(keys.get(key, key), message)
+            return  # the smallest speed is the one that matters (or the method, at every U)
+
+
+def _check_filter(case: Any, settings: Any, root: TableReader) -> None:
+    """The statistics of every job low-pass filter the contact force at ``filter_cutoff_hz``,
+    which must lie below the Nyquist frequency of the recorded samples."""
+    sim = case.simulation
+    interval = sim.record_interval or sim.time_step  # s between recorded samples
+    cutoff = getattr(settings, "filter_cutoff_hz", None)
+    if cutoff is not None and not cutoff < 0.5 / interval:
+        root.error("record.interval", f"a record interval of {interval:g} s samples at "
+                   f"{1 / interval:g} Hz, too coarse for the contact-force filter at "
+                   f"{cutoff:g} Hz ([assessment] filter_cutoff_hz): give an interval below "
+                   f"1 / (2 x {cutoff:g} Hz) = {0.5 / cutoff:g} s")
 
 
 def _without_file_keys(obj: Any) -> Any:

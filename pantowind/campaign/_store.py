@@ -490,9 +490,50 @@ def _diff(old: Any, new: Any, path: str, out: list[str], limit: int = 12) -> Non
         out.append(f"{path or '(root)'}: was {json.dumps(old)[:80]}, now {json.dumps(new)[:80]}")
 
 
+def _assessment_only_hint(manifest: dict[str, Any], store_dir: Path, campaign: Campaign) -> str:
+    """The next step when only the ``[assessment]`` table changed (thresholds, filter): the
+    report applies another assessment to the stored runs without running anything."""
+    diffs: list[str] = []  # all of them, not only the ones printed
+    _diff(manifest.get("resolved"), canonical(campaign.fingerprint_content()), "", diffs,
+          limit=1_000_000)
+    if not diffs or not all(d.startswith("physics.assessment.") for d in diffs):
+        return ""
+    return (f". Only [assessment] changed, which needs no new run: `pantowind report {store_dir} "
+            f"--assessment {campaign.path}` applies it to the stored runs")
+
+
+def refuse_foreign_dir(store_dir: Path) -> None:
+    """ConfigError if ``store_dir`` exists and is not a store (nor an empty or fresh one)."""
+    if store_dir.exists() and not store_dir.is_dir():
+        raise ConfigError("output exists and is not a directory", file=str(store_dir))
+    if not store_dir.is_dir() or (store_dir / MANIFEST).exists():
+        return
+    foreign = [p.name for p in store_dir.iterdir() if p.name not in (LOCK, JOBS, INDEX)]
+    if foreign or any((store_dir / JOBS).glob("*.h5")):
+        raise ConfigError(
+            "output directory exists and is not a pantowind campaign store "
+            f"(contains {', '.join(sorted(foreign)[:5]) or 'job records'}); choose another"
+            " --out",
+            file=str(store_dir),
+        )
+
+
+def refusal(store_dir: Path, reasons: list[str]) -> ConfigError:
+    """The error of a refused resume, one problem per reason of :func:`check_compatible`."""
+    return ConfigError([
+        Problem(str(store_dir), "", f"refusing to resume: {r}" + (
+            "" if "--out" in r else ". Use another --out, or delete the directory to start over."))
+        for r in reasons
+    ])
+
+
 def check_compatible(store_dir: Path, manifest: dict[str, Any], campaign: Campaign) -> list[str]:
     """Why ``campaign`` may not resume the store (empty list: it may; additive changes allowed)."""
     reasons: list[str] = []
+    stored_name = manifest.get("name")
+    if stored_name is not None and stored_name != campaign.name:
+        return [f"this is the store of another campaign ({stored_name!r}, not "
+                f"{campaign.name!r}): give campaign {campaign.name!r} another --out"]
     if manifest["fingerprint"] != campaign.fingerprint:
         diffs: list[str] = []
         _diff(manifest.get("resolved"), canonical(campaign.fingerprint_content()), "", diffs)
@@ -500,6 +541,7 @@ def check_compatible(store_dir: Path, manifest: dict[str, Any], campaign: Campai
             "the campaign changed since this store was written (fingerprint "
             f"{manifest['fingerprint'][:12]} -> {campaign.fingerprint[:12]}): "
             + ("; ".join(diffs) if diffs else "resolved configuration differs")
+            + _assessment_only_hint(manifest, store_dir, campaign)
         )
     old = _axes_from(manifest["axes"])
     new = campaign.axes
@@ -572,19 +614,9 @@ class StoreWriter:
     def precheck(self) -> None:
         """Before anything is written: refuse a directory that is not a store; for an existing
         store, take the lock and refuse an incompatible campaign (the lock is then released)."""
-        if self.dir.exists() and not self.dir.is_dir():
-            raise ConfigError("output exists and is not a directory", file=str(self.dir))
+        refuse_foreign_dir(self.dir)
         if not self.dir.is_dir():
             return
-        if not (self.dir / MANIFEST).exists():
-            foreign = [p.name for p in self.dir.iterdir() if p.name not in (LOCK, JOBS, INDEX)]
-            if foreign or any((self.dir / JOBS).glob("*.h5")):
-                raise ConfigError(
-                    "output directory exists and is not a pantowind campaign store "
-                    f"(contains {', '.join(sorted(foreign)[:5]) or 'job records'}); choose another"
-                    " --out",
-                    file=str(self.dir),
-                )
         self.lock.acquire()
         try:
             self._check_manifest()
@@ -597,17 +629,7 @@ class StoreWriter:
         if manifest is not None:
             reasons = check_compatible(self.dir, manifest, self.campaign)
             if reasons:
-                raise ConfigError(
-                    [
-                        Problem(
-                            str(self.dir),
-                            "",
-                            f"refusing to resume: {r}. Use another --out, or delete the "
-                            "directory to start over.",
-                        )
-                        for r in reasons
-                    ]
-                )
+                raise refusal(self.dir, reasons)
         return manifest
 
     def open(self) -> None:
@@ -692,6 +714,13 @@ class StoreWriter:
 
 
 # ---------------------------------------------------------------------------- read-only view
+#: The columns of :meth:`Store.jobs` and :meth:`Store.status_table`.
+JOB_ROW_KEYS = ("job_id", "wind_speed_mps", "turbulence_intensity", "variant", "realisation",
+                "seed", "status", "error", "elapsed_s")
+STATUS_ROW_KEYS = ("wind_speed_mps", "turbulence_intensity", "variant", "done", "failed",
+                   "missing", "total")
+
+
 class Store:
     """Read-only view of a campaign store (safe while a run is writing it).
 
@@ -742,6 +771,10 @@ class Store:
         variant, realisation, seed, status ("done"|"failed"|"missing"), error, elapsed_s``."""
         import pandas as pd
 
+        return pd.DataFrame(self.job_rows(), columns=list(JOB_ROW_KEYS))
+
+    def job_rows(self) -> list[dict[str, Any]]:
+        """The rows of :meth:`jobs` as dicts (keys :data:`JOB_ROW_KEYS`), without pandas."""
         rows = scan_records(self.path)
         out = []
         for job in self.expected_jobs():
@@ -759,37 +792,30 @@ class Store:
                     "elapsed_s": row["elapsed_s"] if row else float("nan"),
                 }
             )
-        columns = [
-            "job_id", "wind_speed_mps", "turbulence_intensity", "variant", "realisation", "seed",
-            "status", "error", "elapsed_s",
-        ]
-        return pd.DataFrame(out, columns=columns)
+        return out
 
     def status_table(self) -> Any:
         """pandas DataFrame per (U, I, variant): ``done, failed, missing, total`` (variants in
         the campaign's order)."""
         import pandas as pd
 
-        df = self.jobs()
-        if df.empty:
-            return pd.DataFrame(columns=["wind_speed_mps", "turbulence_intensity", "variant",
-                                         "done", "failed", "missing", "total"])
-        df["variant"] = pd.Categorical(df["variant"], categories=list(self.variant_names),
-                                       ordered=True)
-        counts = (
-            df.groupby(["wind_speed_mps", "turbulence_intensity", "variant", "status"],
-                       sort=False, observed=True)
-            .size()
-            .unstack("status", fill_value=0)
-        )
-        for col in ("done", "failed", "missing"):
-            if col not in counts:
-                counts[col] = 0
-        counts = counts[["done", "failed", "missing"]].sort_index()
-        counts["total"] = counts.sum(axis=1)
-        out = counts.reset_index()
-        out["variant"] = out["variant"].astype(str)
-        return out
+        return pd.DataFrame(self.status_rows(), columns=list(STATUS_ROW_KEYS))
+
+    def status_rows(self) -> list[dict[str, Any]]:
+        """The rows of :meth:`status_table` as dicts (keys :data:`STATUS_ROW_KEYS`), sorted by U,
+        I and the campaign's order of variants, without pandas."""
+        order = {name: k for k, name in enumerate(self.variant_names)}
+        counts: dict[tuple[float, float, str], dict[str, int]] = {}
+        for job in self.job_rows():
+            key = (job["wind_speed_mps"], job["turbulence_intensity"], job["variant"])
+            c = counts.setdefault(key, {"done": 0, "failed": 0, "missing": 0})
+            c[job["status"]] += 1
+        return [
+            {"wind_speed_mps": u, "turbulence_intensity": i, "variant": v, **c,
+             "total": sum(c.values())}
+            for (u, i, v), c in sorted(counts.items(),
+                                       key=lambda kv: (kv[0][0], kv[0][1], order[kv[0][2]]))
+        ]
 
     def record_path(self, job_id: str) -> Path:
         path = self.path / JOBS / f"{job_id}.h5"

@@ -45,14 +45,13 @@ import numpy as np
 
 from ..config import TableReader, load_toml
 from ..errors import ConfigError, Problem
-from ._path import run_path
+from ._path import path_for, run_path
 from ._settings import SimulationSettings, read_simulation_settings
-from ._static import static_contact_state
 from .pantograph import Pantograph, load_pantograph
 from .result import RunResult
-from .simulate import simulate
 
-__all__ = ["Case", "Prepared", "load_case", "read_case_tables", "prepare", "run", "case_path"]
+__all__ = ["Case", "Prepared", "load_case", "read_case_tables", "prepare", "run", "case_path",
+           "check_case", "contact_wire_wave_speed", "design_path", "shipped_cases"]
 
 #: Fraction of the contact wire's wave speed above which a run is refused (EN 50119 recommends
 #: staying below 0.7; at 1.0 the wire cannot carry the wave ahead of the pantograph).
@@ -102,18 +101,40 @@ class Prepared:
         return self.state.model
 
 
+def shipped_cases() -> list[str]:
+    """Names of the example cases shipped in ``pantowind/data/cases``."""
+    folder = resources.files("pantowind.data") / "cases"
+    return sorted(Path(e.name).stem for e in folder.iterdir() if e.name.endswith(".toml"))
+
+
 def case_path(name_or_path: str | Path) -> Path:
-    """A case file from a path or the name of a shipped example (``pantowind/data/cases``)."""
+    """A case file from a path or the name of a shipped example (``pantowind/data/cases``);
+    :class:`ConfigError` listing the shipped examples if it is neither."""
     p = Path(name_or_path)
-    if p.exists() or p.suffix == ".toml":
+    if p.exists():
         return p
-    return Path(str(resources.files("pantowind.data") / "cases" / f"{p}.toml"))
+    shipped = Path(str(resources.files("pantowind.data") / "cases" / f"{p.name}.toml"))
+    if len(p.parts) == 1 and not p.suffix and shipped.exists():
+        return shipped
+    raise ConfigError(f"file not found: {p}; give a case file, or the name of a shipped case: "
+                      f"{', '.join(shipped_cases())}", file=str(p))
+
+
+#: Tables or [wind] keys that only a campaign file has.
+_CAMPAIGN_MARKS = ("campaign", "variants")
 
 
 def load_case(path: str | Path) -> Case:
-    """Read and validate a case file; every problem is reported in one :class:`ConfigError`."""
+    """Read and validate a case file; every problem is reported in one :class:`ConfigError`.
+    A campaign file is refused with one message that names ``pantowind run``."""
     path = case_path(path)
-    reader = TableReader(load_toml(path), file=path)
+    data = load_toml(path)
+    wind = data.get("wind")
+    if any(k in data for k in _CAMPAIGN_MARKS) or (isinstance(wind, dict)
+                                                   and "mean_speeds" in wind):
+        raise ConfigError(f"this is a campaign file, not a case: run it with `pantowind run "
+                          f"{path}`", file=str(path))
+    reader = TableReader(data, file=path)
     case = read_case_tables(reader, base_dir=path.parent)
     reader.finish()
     return case
@@ -200,7 +221,77 @@ def read_case_tables(reader: TableReader, base_dir: str | Path | None = None) ->
     if wind is not None:
         case.wind = wind[0]
         case.single_wind = wind[1:]
+    if not reader.problems and case.catenary:
+        reader.problems.extend(check_case(case))
     return case
+
+
+def design_path(case: Case, design: Any = None) -> Any:
+    """The :class:`RunPath` of ``case`` from its catenary design (``load_design`` when None),
+    without building the model: the same path :func:`run` takes on the model."""
+    if design is None:
+        from ..catenary import load_design
+
+        design = load_design(case.catenary)
+    lo = min(float(lay.support_x[0]) for lay in design.layouts)
+    hi = max(float(lay.support_x[-1]) for lay in design.layouts)
+    inner = np.concatenate([np.asarray(lay.support_x, dtype=float)[1:-1]
+                            for lay in design.layouts])  # the steady arms of the model
+    return path_for((lo, hi), inner, case.simulation, len(case.pantographs))
+
+
+def check_case(case: Case) -> list[Problem]:
+    """The checks :func:`prepare` and a run make that need only the catenary design's TOML, not
+    the model: the train speed against the contact wire's wave speed sqrt(T / rho_A), and the run's
+    path (``start_x``, ``end_x``) against the contact wire. Run when a case is read, so that a
+    campaign refuses such a case before anything is written (and ``--dry-run`` says so too)."""
+    from ..catenary import load_design
+
+    try:
+        design = load_design(case.catenary)
+    except ConfigError as exc:
+        return [Problem(p.file or case.file, p.key or "model.catenary", p.message)
+                for p in exc.problems]
+    problems = []
+    wave = contact_wire_wave_speed(design)
+    if case.train_speed >= WAVE_SPEED_LIMIT * wave:
+        problems.append(Problem(case.file, "model.train_speed_kmh", _wave_speed_message(
+            case.train_speed_kmh, wave)))
+    path = design_path(case, design)
+    try:
+        path.check(case.train_speed, case.simulation.end_x is not None)
+    except ConfigError as exc:
+        problems.extend(Problem(case.file, p.key, f"{p.message} (catenary {design.name!r})")
+                        for p in exc.problems)
+    else:
+        problems.extend(_window_problems(case, path))
+    return problems
+
+
+def _window_problems(case: Case, path: Any) -> list[Problem]:
+    """The evaluation window must hold recorded samples of every pantograph (the statistics need
+    two): it must be a stretch that each pantograph passes over."""
+    sim = case.simulation
+    x0, x1 = (float(x) for x in path.evaluation_window)
+    key = "record.evaluation_window" if sim.evaluation_window is not None else \
+        "record.evaluation_margin_spans"
+    step = (sim.record_interval or sim.time_step) * case.train_speed  # m between samples
+    for i, off in enumerate(path.offsets):
+        a, b = path.lead_start + off, path.end_x + off
+        if min(b, x1) - max(a, x0) < 2 * step:
+            return [Problem(case.file, key, f"the evaluation window [{x0:g}, {x1:g}] m holds no "
+                            f"run of pantograph {i} (it runs over {a:g} .. {b:g} m): give "
+                            "[record] evaluation_window = [x_start, x_end] inside the run, or "
+                            "a smaller evaluation_margin_spans")]
+    return []
+
+
+def _wave_speed_message(speed_kmh: float, wave: float) -> str:
+    return (f"train speed {speed_kmh:g} km/h is at or above the contact wire's wave speed "
+            f"{wave * 3.6:.1f} km/h (sqrt(T / rho_A)), where the wire cannot carry the wave ahead "
+            f"of the pantograph: give a train_speed_kmh below {wave * 3.6:.1f} (EN 50119 "
+            f"recommends <= {EN50119_FRACTION * wave * 3.6:.0f} km/h), or a catenary with a "
+            "higher contact wire tension")
 
 
 def _read_pantographs(reader: TableReader, m: TableReader, names: list[str],
@@ -225,9 +316,9 @@ def _read_pantographs(reader: TableReader, m: TableReader, names: list[str],
 
 
 # ------------------------------------------------------------------------------------------ jobs
-def _contact_wire_wave_speed(state: Any) -> float:
-    """Wave speed sqrt(T / rho) [m/s] of the (slowest) contact wire of a catenary."""
-    design = getattr(state.model, "design", None)
+def contact_wire_wave_speed(design: Any) -> float:
+    """Wave speed sqrt(T / rho_A) [m/s] of the (slowest) contact wire of a catenary design
+    (inf without one)."""
     speeds = []
     if design is not None:
         cws = [getattr(s, "contact_wire", None) for s in getattr(design, "sections", []) or []]
@@ -250,13 +341,11 @@ def prepare(case: Case, mean_wind_speeds: Any = ()) -> Prepared:
                            for p in exc.problems]) from None
     model = build_model(design, element_length=case.element_length)
     state = find_static_state(model)
-    wave = _contact_wire_wave_speed(state)
+    wave = contact_wire_wave_speed(getattr(state.model, "design", None))
     v = case.train_speed
     if v >= WAVE_SPEED_LIMIT * wave:
-        raise ConfigError(
-            f"train speed {case.train_speed_kmh:g} km/h is at or above the contact wire's wave "
-            f"speed {wave * 3.6:.1f} km/h (sqrt(T / rho)); the wire cannot be simulated so",
-            file=case.file, key="model.train_speed_kmh")
+        raise ConfigError(_wave_speed_message(case.train_speed_kmh, wave), file=case.file,
+                          key="model.train_speed_kmh")
     if v > EN50119_FRACTION * wave:
         import warnings
 
@@ -289,6 +378,8 @@ def _initial_contact(case: Case, state: Any, mean_speed: float = 0.0, loads: Any
         raise ConfigError(
             f"pantographs start at x = {x0.min():.2f} .. {x0.max():.2f} m, outside the contact "
             f"wire ({lo:.2f} .. {hi:.2f} m)", file=case.file, key="model.start_x")
+    from ._static import static_contact_state  # numba kernels: not needed to read a case
+
     tol = max(0.1 * case.simulation.residual_tolerance, 1e-6)
     return static_contact_state(state.model, state.q, x0, forces,
                                 case.simulation.contact_stiffness, f_extra=f_extra, tolerance=tol)
@@ -327,6 +418,8 @@ def run(
     generated (``pantowind.wind.generate_field``) over the run's duration and drives the
     aerodynamic loads of ``pantowind.aerodynamics`` on the wires and the pantograph uplift law.
     Raises :class:`SimulationError` if the run cannot complete (never a NaN result)."""
+    from .simulate import simulate  # numba kernels: not needed to read a case
+
     case = prepared.case
     sim = case.simulation
     attrs = {

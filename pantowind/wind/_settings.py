@@ -276,6 +276,84 @@ class WindSettings:
         return self
 
 
+#: The largest mean wind speed accepted anywhere [m/s]: 10-min means beyond it are a unit
+#: mistake (km/h for m/s), not a crosswind to assess.
+MAX_MEAN_SPEED = 100.0
+#: Seeds (and a campaign's base seed) are integers in [0, SEED_LIMIT).
+SEED_LIMIT = 2**63
+
+
+def mean_speed_problem(u: Any) -> str | None:
+    """What is wrong with ``u`` as a 10-min mean wind speed [m/s] (None: nothing); the one rule
+    of a campaign's ``mean_speeds`` and of ``wind export --wind-speed``."""
+    if not _number(u) or not 0.0 <= u <= MAX_MEAN_SPEED:
+        return f"expected mean wind speeds in m/s (0 <= U <= {MAX_MEAN_SPEED:g})"
+    return None
+
+
+def intensity_problem(i: Any) -> str | None:
+    """What is wrong with ``i`` as a turbulence intensity sigma_u / U (None: nothing); 0 is a
+    run without turbulence (a campaign's I = 0), which has no field to generate."""
+    if not _number(i) or not 0.0 <= i < 1.0:
+        return "expected fractions 0 <= I < 1 (0.15 for 15 %)"
+    return None
+
+
+def seed_problem(seed: Any) -> str | None:
+    """What is wrong with ``seed`` as a seed or base seed (None: nothing)."""
+    if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed < SEED_LIMIT:
+        return "expected an integer 0 <= seed < 2**63"
+    return None
+
+
+def field_point_problems(mean_speed: Any, turbulence_intensity: Any,
+                         seed: Any) -> dict[str, str]:
+    """What keeps (U [m/s], I, seed) from being one field's point: the rules of a campaign's
+    axes (:func:`mean_speed_problem`, :func:`intensity_problem`, :func:`seed_problem`) and, for a
+    field, U > 0 and I > 0. ``{"mean_speed" | "turbulence_intensity" | "seed": message}``."""
+    out = {}
+    u, i = mean_speed, turbulence_intensity
+    message = mean_speed_problem(u) or (None if u > 0 else "expected U > 0 m/s: U = 0 is a run "
+                                        "without wind, which has no field")
+    if message:
+        out["mean_speed"] = message
+    message = intensity_problem(i) or (None if i > 0 else "expected I > 0: I = 0 is a run "
+                                       "without turbulence, which has no field")
+    if message:
+        out["turbulence_intensity"] = message
+    if seed_problem(seed):
+        out["seed"] = seed_problem(seed)
+    return out
+
+
+def line_field_problems(settings: WindSettings, mean_speed: float,
+                        spacing: float) -> list[tuple[str, str]]:
+    """``(key, message)`` of what keeps ``generate_field`` from drawing a field at the mean speed
+    ``mean_speed`` [m/s] on a line grid of ``spacing`` [m] with ``settings`` (valid ones): the
+    Markov method with a coherence it is not exact for, and a spacing too coarse for
+    ``max_frequency`` (the gust wavelength U / f needs two points). Checked by ``generate_field``
+    and, before anything runs, for every mean speed of a campaign."""
+    out = []
+    method = settings.method
+    if method == "auto":
+        method = "markov" if settings.coherence == "separable" else "circulant"
+    if method == "markov" and settings.coherence != "separable":
+        out.append(("wind.method", "method 'markov' is exact only for coherence = 'separable'; "
+                    "use 'circulant' or 'direct' for 'davenport'"))
+    limit = mean_speed / (2.0 * settings.max_frequency)
+    if not out and spacing > limit * (1 + 1e-12):
+        out.append(("grid.spacing",
+                    f"a spacing of {spacing:g} m cannot resolve max_frequency = "
+                    f"{settings.max_frequency:g} Hz at U = {mean_speed:g} m/s: the gust wavelength "
+                    f"U/f = {mean_speed / settings.max_frequency:g} m needs spacing <= {limit:g} m "
+                    f"(reduce the spacing or wind.max_frequency)"))
+    return out
+
+
+def _number(x: Any) -> bool:
+    return isinstance(x, int | float) and not isinstance(x, bool) and math.isfinite(x)
+
+
 def read_wind_settings(reader: TableReader) -> WindSettings:
     """Read the spectral keys of a ``[wind]`` table (``reader`` is that table's reader).
 
