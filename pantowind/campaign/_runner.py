@@ -2,9 +2,9 @@
 
 ``run_campaign`` expands the jobs, opens (or resumes) the store, builds the shared state once in the
 parent (``executor.prepare``), hands the pending jobs one by one to worker processes (``local``:
-:class:`~pantowind.campaign._pool.LocalPool` on this machine; ``dask``: a Dask cluster; ``serial``:
-this process), and writes every outcome as it arrives. Workers only compute; the parent is the only
-writer.
+:class:`~pantowind.campaign._local.LocalEngine`, joblib's loky workers on this machine; ``dask``:
+a Dask cluster; ``serial``: this process), and writes every outcome as it arrives. Workers only
+compute; the parent is the only writer.
 
 Faults (what each does, and what the user does next: docs/campaigns.md, "Faults"):
 
@@ -213,10 +213,10 @@ def _run_campaign(campaign: Campaign, out_dir: Path, n_jobs: int | None, retry_f
         pending = [j for j in pending if j.job_id not in reused]
         if backend == "local" and pending:
             # started now, so that the workers import the physics while the parent prepares
-            from ._pool import LocalPool
+            from ._local import LocalEngine
 
-            pool = LocalPool(min(n_jobs or default_n_jobs(), len(pending)),
-                             campaign.executor_spec)
+            pool = LocalEngine(min(n_jobs or default_n_jobs(), len(pending)),
+                               campaign.executor_spec)
             stop.add_pids(pool.pids)
         if backend == "dask" and pending:
             session = _dask_session(scheduler, cluster, n_jobs)
@@ -280,7 +280,7 @@ def _pending(jobs: list[Job], rows: dict[str, dict[str, Any]], retry_failed: boo
 class _Backend:
     name: str
     n_jobs: int | None
-    pool: Any = None  # LocalPool for "local"
+    pool: Any = None  # LocalEngine for "local"
     session: Any = None  # DaskSession for "dask"
 
 
@@ -389,7 +389,7 @@ def _outcomes(context: WorkerContext, pending: list[Job], backend: _Backend,
             yield execute_job(context, job)
     elif backend.name == "local":
         summary.n_workers = backend.pool.n
-        yield from backend.pool.run(context, pending)
+        yield from backend.pool.run(context, iter(pending))
     else:
         from ._dask import dask_outcomes
 

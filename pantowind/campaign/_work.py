@@ -1,6 +1,6 @@
 """What a worker runs: :func:`execute_job` on the :class:`WorkerContext` it received once.
 
-Kept apart from the runner so that the worker back-ends (``_pool.py``, ``_dask.py``) and the
+Kept apart from the runner so that the worker back-ends (``_local.py``, ``_dask.py``) and the
 runner import it without importing each other.
 """
 
