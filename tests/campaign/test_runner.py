@@ -257,6 +257,9 @@ def test_a_dying_worker_fails_only_its_job_and_retry_failed_reruns_it(write_camp
     failed = jobs.query("status == 'failed'")
     assert set(failed.wind_speed_mps) == {30.0}
     assert all("segmentation fault (SIGSEGV)" in e for e in failed.error), failed.error
+    # every job, including one whose worker was ended because another one died, stored once
+    assert sorted(p.stem for p in record_files(out)) == sorted(jobs.job_id)
+    assert jobs.job_id.is_unique and len(jobs) == 4
     for p in record_files(out):
         assert verify_job_record(p, campaign.fingerprint) == (True, "")
     # the lock was released; --retry-failed runs exactly the failed jobs again

@@ -146,6 +146,14 @@ def test_kill_minus_9_of_one_worker_fails_its_job_only(write_campaign, tmp_path)
     record = open_store(out).load_record(failed.job_id.iloc[0])
     assert record["worker"].endswith(f":{pid}") and record["seed"] == seed
     assert_consistent(out, campaign.fingerprint)
+    # a job whose worker was ended with the broken executor ran again (in another process), is
+    # done, and is stored once
+    starts = [s for s, _ in started_jobs(trace, 0, proc)]
+    ran_again = {s for s in starts if starts.count(s) > 1}
+    done_seeds = set(jobs.query("status == 'done'").seed)
+    assert ran_again <= done_seeds and seed not in ran_again
+    assert sorted(p.stem for p in record_files(out)) == sorted(jobs.job_id)
+    assert jobs.job_id.is_unique and len(jobs) == 4
 
     again = start(path, out, "--retry-failed")
     stdout, stderr = again.communicate(timeout=60)

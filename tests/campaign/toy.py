@@ -41,6 +41,7 @@ class ToyConfig:
     prepare_fails: bool = False
     statistics_fail_speeds: tuple[float, ...] = ()
     crash_speeds: tuple[float, ...] = ()
+    crash_after_s: float | None = None  # how long a crashing job sleeps (default: sleep_s)
     ignore_sigterm: bool = False
 
 
@@ -98,6 +99,7 @@ class ToyExecutor:
             prepare_fails=sim.boolean("prepare_fails", default=False),
             statistics_fail_speeds=tuple(assessment.number_list("fail_speeds", default=[])),
             crash_speeds=tuple(sim.number_list("crash_speeds", default=[])),
+            crash_after_s=sim.number("crash_after_s", default=None, nonnegative=True),
             ignore_sigterm=sim.boolean("ignore_sigterm", default=False),
         )
 
@@ -130,9 +132,11 @@ class ToyExecutor:
             Path(trace, f"{seed}.{os.getpid()}").touch()
         if cfg.ignore_sigterm:  # a worker stuck where SIGTERM does not reach it
             signal.signal(signal.SIGTERM, signal.SIG_IGN)
-        if cfg.sleep_s:
-            time.sleep(cfg.sleep_s)
-        if mean_wind_speed in cfg.crash_speeds:
+        crashes = mean_wind_speed in cfg.crash_speeds
+        sleep_s = cfg.crash_after_s if crashes and cfg.crash_after_s is not None else cfg.sleep_s
+        if sleep_s:
+            time.sleep(sleep_s)
+        if crashes:
             os.kill(os.getpid(), signal.SIGSEGV)  # the worker process dies of a segfault
         if mean_wind_speed in cfg.diverge_speeds:
             raise SimulationError(f"toy oscillator diverged at U = {mean_wind_speed} m/s")
