@@ -158,15 +158,20 @@ class _Workers:
         if threading.get_ident() == self._submitter:
             self.exit_codes = {}
             return
-        self.exit_codes = {pid: p.exitcode for pid, p in self.processes.items()
+        self.exit_codes = {pid: p.exitcode for pid, p in self._all().items()
                            if p.exitcode is not None}
 
+    def _all(self) -> dict[int, Any]:
+        # with those loky started in place of a worker that exited on its own (a memory leak)
+        self.processes.update(self.executor._processes)
+        return self.processes
+
     def pids(self) -> list[int]:
-        return list(self.processes)
+        return list(self._all())
 
     def stop(self, grace_s: float = TERMINATE_GRACE_S) -> None:
         """SIGTERM the workers, SIGKILL those still there after ``grace_s``; shut loky down."""
-        alive = {p.sentinel: p for p in self.processes.values()}
+        alive = {p.sentinel: p for p in self._all().values()}
         alive = {s: p for s, p in alive.items() if not wait_sentinels([s], 0)}
         for p in alive.values():
             with contextlib.suppress(OSError):
