@@ -8,15 +8,16 @@ Runs ``run_campaign`` with ``backend="local"`` and ``-j 2`` into fresh temporary
 this tree's :class:`LocalEngine` and once with ``LocalPool`` of ``campaign/_pool.py`` at git
 revision ``--rev`` (the whole package of that revision extracted with ``git archive``; only the pool
 is taken from it, the runner, store and physics are this tree's), the order alternating from pair
-to pair:
+to pair, after one untimed run (a cold numba cache compiles the kernels in the first run):
 
 - the smoke campaign (``campaigns/smoke.toml``, 8 jobs of a few seconds each);
 - a campaign of ``--toy-jobs`` jobs of the toy executor of the tests (``tests/campaign/toy.py``,
   a few ms each): what the engine costs per job (submission, result transfer).
 
-Prints the wall time of every run, the ratio this tree / baseline of each pair, their median and
-the ratio of the sums, and how many times the worker context was loaded by this tree's workers
-(once per worker process, against the number of jobs).
+Prints the wall time of every run (and the CPU time of the parent and of the worker processes),
+the ratio this tree / baseline of each pair, their median and the ratio of the sums, and how many
+times the worker context was loaded by this tree's workers (once per worker process, against the
+number of jobs).
 """
 
 from __future__ import annotations
@@ -25,6 +26,7 @@ import argparse
 import contextlib
 import importlib
 import os
+import resource
 import statistics
 import sys
 import tempfile
@@ -85,34 +87,48 @@ def engine(cls):
         local.LocalEngine = saved
 
 
-def one_run(path: Path, cls) -> tuple[float, int]:
+def children_cpu() -> float:
+    r = resource.getrusage(resource.RUSAGE_CHILDREN)
+    return r.ru_utime + r.ru_stime
+
+
+def one_run(path: Path, cls) -> tuple[float, float, float, int]:
+    """Wall time, CPU time of this process and of its (ended) worker processes, jobs run."""
     with tempfile.TemporaryDirectory(prefix="bench-engine-") as tmp, engine(cls):
-        t0 = time.perf_counter()
+        t0, c0, k0 = time.perf_counter(), time.process_time(), children_cpu()
         s = run_campaign(load_campaign(path), Path(tmp) / "store", n_jobs=2, progress=False)
-        wall = time.perf_counter() - t0
+        wall, cpu = time.perf_counter() - t0, time.process_time() - c0
+        time.sleep(0.5)  # the workers are reaped (their CPU time is then counted)
+        workers_cpu = children_cpu() - k0
     assert s.done == s.total, (s.done, s.total, s.failures[:3])
-    return wall, s.ran
+    return wall, cpu, workers_cpu, s.ran
 
 
 def compare(label: str, path: Path, old, pairs: int) -> None:
-    print(f"\n{label}: {pairs} pairs, -j 2, the order alternating", flush=True)
-    ratios, walls = [], {"loky": [], "pool": []}
+    print(f"\n{label}: {pairs} pairs, -j 2, the order alternating, after one run not timed "
+          "(numba's cache, the page cache)", flush=True)
+    one_run(path, CountingEngine)
+    ratios, walls, cpus = [], {"loky": [], "pool": []}, {"loky": [], "pool": []}
     for i in range(pairs):
         order = [("pool", old), ("loky", CountingEngine)]
         if i % 2:
             order.reverse()
         got = {}
         for name, cls in order:
-            got[name], ran = one_run(path, cls)
+            got[name], cpu, workers_cpu, ran = one_run(path, cls)
             walls[name].append(got[name])
+            cpus[name].append(cpu)
             extra = ""
             if name == "loky":
                 extra = (f"; context loaded {CountingEngine.last.loads} times for {ran} jobs "
                          f"on 2 workers")
-            print(f"  pair {i + 1} {name:4s} wall {got[name]:8.2f} s  (load average "
-                  f"{os.getloadavg()[0]:.1f}){extra}", flush=True)
+            print(f"  pair {i + 1} {name:4s} wall {got[name]:8.2f} s, CPU parent {cpu:6.2f} s, "
+                  f"workers {workers_cpu:6.2f} s  (load average {os.getloadavg()[0]:.1f})"
+                  f"{extra}", flush=True)
         ratios.append(got["loky"] / got["pool"])
         print(f"  pair {i + 1} loky / pool = {ratios[-1]:.3f}", flush=True)
+    print(f"{label}: parent CPU, loky / pool ratio of the sums "
+          f"{sum(cpus['loky']) / sum(cpus['pool']):.3f}", flush=True)
     print(f"{label}: loky / pool median of the pairs {statistics.median(ratios):.3f} "
           f"(range {min(ratios):.3f}-{max(ratios):.3f}), ratio of the sums "
           f"{sum(walls['loky']) / sum(walls['pool']):.3f}; medians loky "

@@ -122,7 +122,8 @@ def _run_job(folder: str, job: Job) -> JobOutcome:
     if context is None:
         with open(Path(folder, CONTEXT_FILE), "rb") as fh:
             context = _loaded[folder] = pickle.load(fh)
-        Path(folder, f"{os.getpid()}.context").touch()  # counted by LocalEngine.context_loads
+        with open(Path(folder, f"{os.getpid()}.context"), "a") as fh:  # LocalEngine.context_loads
+            fh.write(f"{job.job_id}\n")
     _write(Path(folder, f"{os.getpid()}.job"), job.job_id)
     return execute_job(context, job)
 
@@ -218,8 +219,8 @@ class LocalEngine:
         return [pid for w in (self._workers, self._alone) if w is not None for pid in w.pids()]
 
     def context_loads(self) -> int:
-        """How many worker processes have loaded the context so far."""
-        return len(list(Path(self.folder).glob("*.context")))
+        """How many times worker processes have loaded the context so far (once each)."""
+        return sum(len(p.read_text().splitlines()) for p in Path(self.folder).glob("*.context"))
 
     def run(self, context: Any, jobs: Iterator[Job]) -> Iterator[JobOutcome]:
         """Outcomes in completion order; the next job is taken from ``jobs`` only when a worker
