@@ -13,7 +13,15 @@ File reference, running, resuming and scale-out: ``docs/campaigns.md``.
 from ._executor import DynamicsExecutor, JobExecutor
 from ._jobs import Job, campaign_variants, expand_jobs, job_id, job_seed
 from ._runner import PlannedJob, RunSummary, plan, run_campaign
-from ._schema import DEFAULT_VARIANT, VARIANT_TABLES, Campaign, Variant, WindAxes, load_campaign
+from ._schema import (
+    DEFAULT_VARIANT,
+    VARIANT_TABLES,
+    Campaign,
+    StoppingSettings,
+    Variant,
+    WindAxes,
+    load_campaign,
+)
 from ._store import JobOutcome, Store, open_store
 
 __all__ = [
@@ -26,6 +34,7 @@ __all__ = [
     "JobOutcome",
     "PlannedJob",
     "RunSummary",
+    "StoppingSettings",
     "Store",
     "Variant",
     "WindAxes",

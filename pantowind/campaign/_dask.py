@@ -14,8 +14,7 @@ import logging
 import re
 import time
 import uuid
-from collections import deque
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from typing import Any
 
 from ..errors import ConfigError, RunStopped
@@ -86,18 +85,19 @@ def _failed(job: Job, error: str) -> JobOutcome:
     return JobOutcome(job, "failed", error=error, worker="dask", started_unix=time.time())
 
 
-def dask_outcomes(session: DaskSession, context: Any, pending: list[Job],
+def dask_outcomes(session: DaskSession, context: Any, pending: Iterable[Job],
                   n_in_flight: int | None) -> Iterator[JobOutcome]:
-    """Outcomes of ``pending`` in completion order."""
+    """Outcomes of ``pending`` in completion order; a job is pulled from ``pending`` only when
+    fewer than ``n_in_flight`` are submitted."""
     from distributed import as_completed
     from distributed.scheduler import KilledWorker
 
-    from ._work import execute_job
+    from ._work import PullQueue, execute_job
 
     client = session.client
     run_id = uuid.uuid4().hex[:8]
     futures: dict[str, tuple[Any, Job]] = {}
-    queue = deque(pending)
+    queue = PullQueue(pending)
     completed = as_completed(loop=client.loop)
     try:
         try:
@@ -112,7 +112,8 @@ def dask_outcomes(session: DaskSession, context: Any, pending: list[Job],
             futures[future.key] = (future, job)
             completed.add(future)
 
-        for _ in range(min(n_in_flight or 2 * session.n_threads(), len(queue))):
+        limit = n_in_flight or 2 * session.n_threads()
+        while len(futures) < limit and queue:
             submit()
         regathers: dict[str, int] = {}
         for future in completed:

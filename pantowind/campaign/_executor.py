@@ -55,6 +55,12 @@ class JobExecutor(Protocol):
     def statistics(self, config: Any, result: RunResult) -> list[dict[str, Any]]:
         """Per-pantograph statistics of one run (parent process)."""
 
+    # Sequential campaigns ([stopping] rule = "verdict") also need, in the parent process:
+    #   decision(config, job_statistics, *, min_realisations, max_realisations) -> an object
+    #       with ``decided``, ``n_used`` and ``stop_reason``, from the statistics of the
+    #       realisations 0..len(job_statistics)-1 of one cell (looking at that prefix only);
+    #   look_schedule(min_realisations, max_realisations) -> the realisation counts it looks at.
+
 
 def executor_spec_from_env() -> str:
     """The executor spec to use: the test override if set, else the dynamics executor."""
@@ -189,6 +195,23 @@ class DynamicsExecutor:
         if config.assessment_settings is None:
             return assessment.run_statistics(result)
         return assessment.run_statistics(result, config.assessment_settings)
+
+
+    def decision(self, config: DynamicsConfig, job_statistics: list[list[dict[str, Any]]], *,
+                 min_realisations: int, max_realisations: int) -> Any:
+        """The stopping decision of one cell (``pantowind.assessment.cell_decision``) on the
+        statistics of its realisations 0..n-1."""
+        from .. import assessment
+
+        return assessment.cell_decision(job_statistics, config.assessment_settings,
+                                        min_realisations=min_realisations,
+                                        max_realisations=max_realisations)
+
+    def look_schedule(self, min_realisations: int, max_realisations: int) -> tuple[int, ...]:
+        """The realisation counts at which :meth:`decision` looks."""
+        from .. import assessment
+
+        return tuple(assessment.look_schedule(min_realisations, max_realisations))
 
 
 def _assessment_form(settings: Any) -> Any:

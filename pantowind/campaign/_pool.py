@@ -23,8 +23,7 @@ import signal
 import sys
 import time
 import types
-from collections import deque
-from collections.abc import Iterator
+from collections.abc import Iterable, Iterator
 from dataclasses import dataclass
 from multiprocessing.connection import Connection, wait
 from typing import Any
@@ -33,6 +32,7 @@ from ..errors import Interrupted, RunStopped
 from ._jobs import Job
 from ._signals import signals_blocked
 from ._store import JobOutcome
+from ._work import PullQueue
 
 #: Signals that mean "stop the run" when they end a worker (not a failure of its job).
 STOP_SIGNALS = (signal.SIGTERM, signal.SIGINT, signal.SIGHUP)
@@ -154,12 +154,12 @@ class LocalPool:
         except (BrokenPipeError, ConnectionResetError, EOFError):
             pass  # it died already; its sentinel says so
 
-    def run(self, context: Any, jobs: list[Job]) -> Iterator[JobOutcome]:
+    def run(self, context: Any, jobs: Iterable[Job]) -> Iterator[JobOutcome]:
         """Outcomes in completion order; a job whose worker died comes back failed."""
         self._payload = pickle.dumps(context, protocol=pickle.HIGHEST_PROTOCOL)
         for w in self.workers:
             self._send_context(w)
-        queue = deque(jobs)
+        queue = PullQueue(jobs)  # pulled one job at a time, when a worker is free
         failed_starts = 0
         while queue or any(w.job is not None for w in self.workers):
             for w in self.workers:

@@ -22,7 +22,7 @@ import os
 import sys
 import time
 import traceback
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
@@ -105,10 +105,16 @@ class RunSummary:
     n_workers: int = 1
     simulation_cpu_s: float = 0.0  # sum over jobs of the worker's CPU time in the simulation
     prepare_cpu_s: float = 0.0  # CPU time of the parent in prepare
+    #: sequential campaigns: one row per cell (``_sequential.CELL_COLUMNS``); None when fixed
+    cells: list[dict[str, Any]] | None = None
 
     @property
     def exit_code(self) -> int:
-        """0 when every job of the campaign is done, 1 otherwise."""
+        """0 when every job of the campaign is done (sequential: every cell decided or at its
+        maximum), 1 otherwise."""
+        if self.cells is not None:
+            return 0 if all(c["stop_reason"] in ("decided", "maximum reached")
+                            for c in self.cells) else 1
         return 0 if self.done == self.total else 1
 
 
@@ -208,6 +214,8 @@ def _run_campaign(campaign: Campaign, out_dir: Path, n_jobs: int | None, retry_f
         # speed) leaves nothing behind.
         stored = scan_records(writer.dir) if writer.dir.is_dir() else {}
         pending = _pending(jobs, stored, retry_failed)
+        if campaign.stopping.sequential and pending:
+            pending = _still_needed(campaign, writer.dir, jobs, stored, pending, retry_failed)
         reused = reusable_records(reuse, (j.job_id for j in pending), campaign.fingerprint,
                                   writer.dir) if reuse else {}
         pending = [j for j in pending if j.job_id not in reused]
@@ -276,6 +284,28 @@ def _pending(jobs: list[Job], rows: dict[str, dict[str, Any]], retry_failed: boo
     return [j for j in jobs if rows.get(j.job_id, {}).get("status") not in skip]
 
 
+def _still_needed(campaign: Campaign, store_dir: Path, jobs: list[Job],
+                  rows: dict[str, dict[str, Any]], pending: list[Job],
+                  retry_failed: bool) -> list[Job]:
+    """``pending``, or none of it when every cell of a sequential campaign has stopped already
+    (a resume of a finished sequential run starts no worker)."""
+    feed = _feed(campaign, store_dir, jobs, rows, retry_failed)
+    return pending if feed.has_next() else []
+
+
+def _feed(campaign: Campaign, store_dir: Path, jobs: list[Job],
+          rows: dict[str, dict[str, Any]], retry_failed: bool) -> Any:
+    """The :class:`~pantowind.campaign._sequential.SequentialScheduler` of a sequential campaign
+    over the store's records ``rows``."""
+    from ._sequential import SequentialScheduler, decider
+    from ._store import JOBS, read_record_statistics
+
+    def statistics(job_id: str) -> list[dict[str, Any]]:
+        return read_record_statistics(store_dir / JOBS / f"{job_id}.h5")
+
+    return SequentialScheduler(jobs, rows, statistics, decider(campaign), retry_failed)
+
+
 @dataclass
 class _Backend:
     name: str
@@ -300,6 +330,10 @@ def _run(
     rows = writer.rows
     status = {j.job_id: rows[j.job_id]["status"] if j.job_id in rows else "pending" for j in jobs}
     pending = _pending(jobs, rows, retry_failed)
+    feed = _feed(campaign, writer.dir, jobs, rows, retry_failed) if (
+        campaign.stopping.sequential) else None
+    if feed is not None and not feed.has_next():
+        pending = []
     summary = RunSummary(
         out_dir=writer.dir,
         total=len(jobs),
@@ -309,6 +343,7 @@ def _run(
         found_done=sum(s == "done" for s in status.values()),
         rerun_damaged=list(writer.moved_aside),
     )
+    _sequential_progress(summary, feed, writer)
     if not pending:
         return summary
 
@@ -325,7 +360,7 @@ def _run(
     context = WorkerContext(campaign.executor, prepared)
 
     bar = tqdm(
-        total=len(jobs),
+        total=len(jobs) - len(pending) + (summary.pending if feed is not None else len(pending)),
         initial=len(jobs) - len(pending),
         desc=campaign.name,
         unit="job",
@@ -338,7 +373,8 @@ def _run(
     bar.set_postfix(failed=failed_now)
     last_index = time.perf_counter()
     try:
-        for outcome in _outcomes(context, pending, backend, summary):
+        for outcome in _outcomes(context, feed if feed is not None else pending, backend,
+                                 summary):
             outcome = add_statistics(campaign, outcome)
             t_w = time.perf_counter()
             try:
@@ -362,10 +398,15 @@ def _run(
                 summary.failed += 1
                 failed_now += 1
                 summary.failures.append((outcome.job.job_id, outcome.error))
+            if feed is not None:
+                feed.record(outcome.job, outcome.status)
+                _sequential_progress(summary, feed, None)
+                bar.total = bar.n + 1 + summary.pending
             now = time.perf_counter()
             if now - last_index > 2.0:
                 try:
                     writer.write_index()
+                    _sequential_progress(summary, feed, writer)
                 except OSError as exc:
                     raise RunStopped(_write_failure(writer, exc, "cannot write the index of"))\
                         from None
@@ -378,11 +419,31 @@ def _run(
         raise
     finally:
         bar.close()
+    try:
+        _sequential_progress(summary, feed, writer)
+    except OSError as exc:
+        raise RunStopped(_write_failure(writer, exc, "cannot write the cells of")) from None
     return summary
 
 
-def _outcomes(context: WorkerContext, pending: list[Job], backend: _Backend,
+def _sequential_progress(summary: RunSummary, feed: Any, writer: StoreWriter | None) -> None:
+    """A sequential run's cells into ``summary`` (and, with ``writer``, into ``cells.csv``);
+    ``summary.pending`` becomes the current estimate of the jobs still needed."""
+    if feed is None:
+        return
+    from ._sequential import write_cells
+
+    summary.cells = feed.cell_rows()
+    summary.pending = feed.estimate_remaining()
+    if writer is not None:
+        with writer.critical():
+            write_cells(writer.dir, summary.cells)
+
+
+def _outcomes(context: WorkerContext, pending: Iterable[Job], backend: _Backend,
               summary: RunSummary):
+    """Outcomes in completion order; every backend pulls the next job from ``pending`` only when
+    it has a free slot (a sequential campaign's scheduler decides it as outcomes arrive)."""
     if backend.name == "serial":
         summary.n_workers = 1
         for job in pending:

@@ -7,6 +7,9 @@ A campaign file is TOML with these tables (full reference: ``docs/campaigns.md``
 - ``[wind]``: the axes ``mean_speeds`` [m/s], ``turbulence_intensities`` [fractions],
   ``realisations``, ``base_seed``, ``common_random_numbers``, plus the spectral settings;
 - ``[assessment]``: thresholds and filter settings for the statistics and the report;
+- ``[stopping]``: ``rule`` (``"none"``: every realisation of ``[wind]``; ``"verdict"``: a cell
+  stops once its verdict is decided, ``[wind] realisations`` being the maximum) and
+  ``min_realisations`` (:class:`StoppingSettings`). Not part of the fingerprint;
 - ``[variants.NAME.TABLE]``: model variants. Each overrides keys of the file's tables (any of
   :data:`VARIANT_TABLES`) and adds the variant NAME to the campaign's axes; the file's own tables
   are the variant ``default``. A variant is validated in full, its problems named
@@ -66,6 +69,34 @@ class WindAxes:
     common_random_numbers: bool = False
 
 
+#: ``[stopping] rule`` values: ``"none"`` (fixed campaign), ``"verdict"`` (sequential).
+STOPPING_RULES = ("none", "verdict")
+
+
+@dataclass(frozen=True)
+class StoppingSettings:
+    """When a cell (U, I, variant) stops: the ``[stopping]`` table of a campaign file.
+
+    ``rule``: ``"none"`` runs every realisation of ``[wind] realisations`` (a fixed campaign);
+    ``"verdict"`` makes the campaign sequential: a cell's realisations run in order and the cell
+    stops at the first look at which every criterion of every pantograph is decided
+    (``pantowind.assessment.cell_decision``), or at ``[wind] realisations``, then its maximum.
+    ``min_realisations``: the first look of a sequential cell [realisations], at most
+    ``[wind] realisations``; ignored by ``rule = "none"``.
+
+    The table changes which jobs run, never what a job is: job ids, seeds and the fingerprint do
+    not depend on it, so a sequential store is a subset of the fixed campaign's store.
+    """
+
+    rule: str = "none"
+    min_realisations: int = 10
+
+    @property
+    def sequential(self) -> bool:
+        """True for ``rule = "verdict"``."""
+        return self.rule == "verdict"
+
+
 @dataclass(frozen=True)
 class Variant:
     """One model variant of a campaign: its name, physics (the executor's configuration), the
@@ -100,6 +131,7 @@ class Campaign:
     package_version: str = __version__
     fingerprint: str = ""
     variants: tuple[Variant, ...] = ()
+    stopping: StoppingSettings = field(default_factory=StoppingSettings)
 
     @property
     def variant_names(self) -> tuple[str, ...]:
@@ -168,6 +200,7 @@ def load_campaign(
 
     wind = root.table("wind")
     axes = _read_axes(wind)
+    stopping = _read_stopping(root, axes)
     physics = job_executor.read_tables(root, wind)
     variant_tables = _variant_tables(root)
     problems: list[Problem] = []
@@ -193,6 +226,7 @@ def load_campaign(
         resolved=job_executor.describe(physics),
         executor_spec=spec,
         executor=job_executor,
+        stopping=stopping,
     )
     campaign.fingerprint = content_hash(campaign.fingerprint_content())
     variants = [Variant(DEFAULT_VARIANT, physics, campaign.resolved, campaign.fingerprint)]
@@ -262,7 +296,8 @@ def _read_variant(
     """The physics of variant ``vname``: the file's tables with the variant's overrides, read by
     the same readers. A problem the file's own tables do not have is the variant's: it is added
     to ``problems`` under ``variants.NAME.key``."""
-    merged = _merge({k: v for k, v in data.items() if k != "variants"}, overrides)
+    merged = _merge({k: v for k, v in data.items() if k not in ("variants", "stopping")},
+                    overrides)
     known = {(p.key, p.message) for p in problems}
     root = TableReader(merged, file=path, path="")
     root.table("campaign", required=False).string("name", default=path.stem)
@@ -277,6 +312,19 @@ def _read_variant(
                 key = f"variants.{vname}.{p.key}" if p.key else f"variants.{vname}"
                 problems.append(Problem(p.file or str(path), key, p.message))
     return physics
+
+
+def _read_stopping(root: TableReader, axes: WindAxes) -> StoppingSettings:
+    """The ``[stopping]`` table (optional; problems recorded in ``root``)."""
+    table = root.table("stopping", required=False)
+    rule = table.string("rule", default="none", choices=STOPPING_RULES)
+    minimum = table.integer("min_realisations", default=10, minimum=1)
+    rule = rule if rule in STOPPING_RULES else "none"
+    minimum = minimum if isinstance(minimum, int) and not isinstance(minimum, bool) else 10
+    if rule == "verdict" and minimum > axes.realisations:
+        table.error("min_realisations", f"expected at most [wind] realisations "
+                    f"({axes.realisations}, the maximum per cell), got {minimum}")
+    return StoppingSettings(rule, minimum)
 
 
 def _read_axes(wind: TableReader) -> WindAxes:

@@ -40,7 +40,7 @@ if TYPE_CHECKING:  # pantowind.dynamics imports numba (a second): only when a ru
 from ..errors import ConfigError, Problem
 from ._canonical import canonical
 from ._jobs import Job, campaign_variants, expand_axes
-from ._schema import DEFAULT_VARIANT, Campaign, WindAxes, load_campaign
+from ._schema import DEFAULT_VARIANT, Campaign, StoppingSettings, WindAxes, load_campaign
 
 STORE_FORMAT = "pantowind-campaign-store"
 JOB_FORMAT = "pantowind-campaign-job"
@@ -179,6 +179,16 @@ def _read_statistics(group: Any) -> list[dict[str, Any]]:
             v = data[p]
             out[p][k] = v.decode() if isinstance(v, bytes) else v.item()
     return out
+
+
+def read_record_statistics(path: Path) -> list[dict[str, Any]]:
+    """The per-pantograph statistics of the done job record at ``path`` (KeyError if not done)."""
+    import h5py
+
+    with h5py.File(path, "r") as fh:
+        if "statistics" not in fh:
+            raise KeyError(f"job {path.stem} is {_attr(fh.attrs['status'])}, no statistics")
+        return _read_statistics(fh["statistics"])
 
 
 # ---------------------------------------------------------------------------- job records
@@ -465,6 +475,7 @@ def write_manifest(store_dir: Path, campaign: Campaign, previous: dict[str, Any]
         "executor": campaign.executor_spec,
         "campaign_file": str(campaign.path.resolve()),
         "axes": _axes_dict(campaign.axes),
+        "stopping": canonical(campaign.stopping),
         "variants": [list(v) for v in campaign_variants(campaign)],
         "resolved": canonical(campaign.fingerprint_content()),
         "created_utc": (previous or {}).get("created_utc", now),
@@ -814,12 +825,39 @@ class Store:
 
     def load_statistics(self, job_id: str) -> list[dict[str, Any]]:
         """The per-pantograph statistics of a done job (KeyError if not done)."""
-        import h5py
+        return read_record_statistics(self.record_path(job_id))
 
-        with h5py.File(self.record_path(job_id), "r") as fh:
-            if "statistics" not in fh:
-                raise KeyError(f"job {job_id} is {_attr(fh.attrs['status'])}, no statistics")
-            return _read_statistics(fh["statistics"])
+    @property
+    def stopping(self) -> StoppingSettings:
+        """The ``[stopping]`` settings of the campaign as last run on this store."""
+        d = self.manifest.get("stopping") or {}
+        return StoppingSettings(str(d.get("rule", "none")), int(d.get("min_realisations", 10)))
+
+    def cells(self) -> Any:
+        """pandas DataFrame per (U, I, variant) of a sequential campaign, as its last run decided
+        (``cells.csv``, written with the index): ``done, failed, maximum`` [realisations],
+        ``prefix`` (realisations 0..prefix-1 done), ``n_used`` (realisations the verdict uses;
+        records beyond it are kept, unused), ``stop_reason`` ("decided", "maximum reached",
+        "failed realisation" or "running"). Counts are the records' own (current even while a
+        run writes); a cell not yet seen by a run is "running" with n_used 0."""
+        import pandas as pd
+
+        from ._sequential import CELL_COLUMNS, RUNNING, read_cells
+
+        decided = read_cells(self.path)
+        table = self.status_table()
+        out = []
+        for row in table.itertuples(index=False):
+            key = (float(row.wind_speed_mps), float(row.turbulence_intensity), row.variant)
+            last = decided.get(key, {})
+            out.append({
+                "wind_speed_mps": row.wind_speed_mps, "turbulence_intensity":
+                row.turbulence_intensity, "variant": row.variant, "done": int(row.done),
+                "failed": int(row.failed), "maximum": int(row.total),
+                "prefix": int(last.get("prefix", 0)), "n_used": int(last.get("n_used", 0)),
+                "stop_reason": last.get("stop_reason", RUNNING),
+            })
+        return pd.DataFrame(out, columns=CELL_COLUMNS)
 
 
 def open_store(store_dir: str | Path) -> Store:

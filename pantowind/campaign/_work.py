@@ -11,6 +11,8 @@ import os
 import socket
 import time
 import traceback
+from collections import deque
+from collections.abc import Iterable
 from dataclasses import dataclass
 from typing import Any
 
@@ -60,3 +62,37 @@ def execute_job(context: WorkerContext, job: Job) -> JobOutcome:
             started_unix=started,
         )
     return JobOutcome(job, "done", result, None, "", "", t1 - t0, 0.0, worker, cpu, started)
+
+
+class PullQueue:
+    """The pending jobs of a backend, pulled from an iterator one at a time, only when the
+    backend has a free slot (a sequential campaign decides what comes next as outcomes arrive).
+
+    It answers like the deque it replaces: truth (is there a next job? asked of the source's
+    ``has_next()`` where it has one, so that nothing is handed out early), ``popleft()`` (the
+    next job) and ``appendleft(job)`` (give back a job that could not be sent).
+    """
+
+    def __init__(self, jobs: Iterable[Job]):
+        self._source = iter(jobs)
+        self._back: deque[Job] = deque()
+        self._has_next = getattr(jobs, "has_next", None)
+
+    def __bool__(self) -> bool:
+        if self._back:
+            return True
+        if self._has_next is not None:
+            return bool(self._has_next())
+        job = next(self._source, None)
+        if job is None:
+            return False
+        self._back.append(job)
+        return True
+
+    def popleft(self) -> Job:
+        if self._back:
+            return self._back.popleft()
+        return next(self._source)
+
+    def appendleft(self, job: Job) -> None:
+        self._back.appendleft(job)

@@ -42,6 +42,17 @@ class ToyConfig:
     statistics_fail_speeds: tuple[float, ...] = ()
     crash_speeds: tuple[float, ...] = ()
     ignore_sigterm: bool = False
+    decision_t: float = 40.0
+
+
+@dataclass(frozen=True)
+class ToyDecision:
+    n_used: int
+    stop_reason: str
+
+    @property
+    def decided(self) -> bool:
+        return self.stop_reason != "running"
 
 
 #: Directory in which every job touches ``<seed>.<pid>`` when it starts (tests only).
@@ -94,6 +105,7 @@ class ToyExecutor:
             diverge_speeds=tuple(sim.number_list("diverge_speeds", default=[])),
             nan_speeds=tuple(sim.number_list("nan_speeds", default=[])),
             stat_max_N=assessment.number("stat_max_N", default=350.0, positive=True),
+            decision_t=assessment.number("decision_t", default=40.0, positive=True),
             mutate_prepared=sim.boolean("mutate_prepared", default=False),
             prepare_fails=sim.boolean("prepare_fails", default=False),
             statistics_fail_speeds=tuple(assessment.number_list("fail_speeds", default=[])),
@@ -175,6 +187,28 @@ class ToyExecutor:
                    "turbulence_intensity": turbulence_intensity, "seed": seed,
                    "pantographs": ["toy"]},
         )
+
+    def look_schedule(self, min_realisations: int, max_realisations: int) -> tuple[int, ...]:
+        """Every second realisation from the minimum, and the maximum."""
+        looks = list(range(min_realisations, max_realisations + 1, 2))
+        return tuple(looks if looks[-1] == max_realisations else [*looks, max_realisations])
+
+    def decision(self, config: ToyConfig, job_statistics: list[list[dict]], *,
+                 min_realisations: int, max_realisations: int) -> ToyDecision:
+        """A toy stopping rule on the prefix: decided at the first look n at which the mean
+        stat. max of realisations 0..n-1 is more than ``decision_t`` standard errors from the
+        limit (a stand-in for the assessment's rule: it depends on the prefix only)."""
+        n_done = len(job_statistics)
+        for n in self.look_schedule(min_realisations, max_realisations):
+            if n > n_done:
+                break
+            x = np.array([s[0]["stat_max_N"] for s in job_statistics[:n]])
+            se = x.std(ddof=1) / np.sqrt(n) if n > 1 else np.inf
+            if abs(x.mean() - config.stat_max_N) > config.decision_t * se:
+                return ToyDecision(n, "decided")
+        if n_done >= max_realisations:
+            return ToyDecision(max_realisations, "maximum reached")
+        return ToyDecision(n_done, "running")
 
     def statistics(self, config: ToyConfig, result: RunResult) -> list[dict]:
         if result.attrs["mean_wind_speed"] in config.statistics_fail_speeds:

@@ -1,0 +1,257 @@
+"""Sequential campaigns (``[stopping] rule = "verdict"``): which job runs next, when a cell stops.
+
+A cell is one (U, I, variant) of the campaign; its realisations 0..max-1 are its jobs. The
+:class:`SequentialScheduler` hands out jobs lazily (:meth:`SequentialScheduler.__next__`, pulled by
+a backend only when it has a free slot): always the lowest realisation not yet handed out among the
+cells still open, cells in the campaign's order on a tie, so that work goes round-robin over the
+open cells and every cell reaches its first look early. After each outcome
+(:meth:`SequentialScheduler.record`) the cell's *done prefix* (realisations 0..k-1 all done) is
+decided on by the executor's ``decision`` (for the dynamics executor
+``pantowind.assessment.cell_decision``), which looks at that prefix only. A cell stops when the
+decision is ``decided`` (``stop_reason`` "decided" or "maximum reached"), or when a failed
+realisation ends its prefix before a decision ("failed realisation"); its remaining jobs are not
+handed out. Jobs already running when a cell stops are still stored, unused by its verdict.
+
+Because a decision depends only on the statistics of the prefix, the stopping point of every cell,
+and so every reported number, is the same whatever the number of workers, the backend, the order
+in which outcomes arrive, or the kills and resumes in between.
+"""
+
+from __future__ import annotations
+
+import csv
+import os
+from collections.abc import Callable, Iterable, Iterator
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from ..errors import ConfigError
+from ._jobs import Job
+from ._schema import Campaign
+
+#: ``stop_reason`` of a cell whose prefix ends at a failed realisation before a decision.
+FAILED_REALISATION = "failed realisation"
+RUNNING = "running"
+#: The per-cell table a sequential run writes beside ``index.csv`` (``pantowind status`` reads it).
+CELLS = "cells.csv"
+CELL_COLUMNS = [
+    "wind_speed_mps", "turbulence_intensity", "variant", "done", "failed", "maximum", "prefix",
+    "n_used", "stop_reason",
+]
+
+Cell = tuple[float, float, str]  # (U [m/s], I [-], variant)
+
+
+def cell_of(job: Job) -> Cell:
+    return (job.wind_speed_mps, job.turbulence_intensity, job.variant)
+
+
+@dataclass
+class Decider:
+    """The campaign's stopping rule as the scheduler uses it: ``decide(variant, job_statistics)``
+    returns the executor's decision (an object with ``decided``, ``n_used`` and ``stop_reason``:
+    ``pantowind.assessment.CellDecision`` for the dynamics executor); ``looks`` are the
+    realisation counts at which the rule looks."""
+
+    decide: Callable[[str, list[list[dict[str, Any]]]], Any]
+    looks: tuple[int, ...]
+    maximum: int
+
+
+def decider(campaign: Campaign) -> Decider:
+    """The :class:`Decider` of a sequential ``campaign`` (ConfigError if its executor cannot
+    decide verdicts)."""
+    stop = campaign.stopping
+    maximum = campaign.axes.realisations
+    decide = getattr(campaign.executor, "decision", None)
+    if decide is None:
+        raise ConfigError(f"the job executor {campaign.executor_spec} has no verdict decision; "
+                          "expected rule = \"none\"", file=str(campaign.path), key="stopping.rule")
+    schedule = getattr(campaign.executor, "look_schedule", None)
+    looks = tuple(schedule(stop.min_realisations, maximum)) if schedule is not None else tuple(
+        range(stop.min_realisations, maximum + 1))
+
+    def decide_cell(variant: str, job_statistics: list[list[dict[str, Any]]]) -> Any:
+        return decide(campaign.variant(variant).physics, job_statistics,
+                      min_realisations=stop.min_realisations, max_realisations=maximum)
+
+    return Decider(decide_cell, looks, maximum)
+
+
+@dataclass
+class CellState:
+    """One cell's jobs by realisation and what is known of them."""
+
+    cell: Cell
+    jobs: list[Job]
+    status: list[str]  # per realisation: "done", "failed", "pending" or "issued"
+    statistics: dict[int, list[dict[str, Any]]] = field(default_factory=dict)
+    prefix: int = 0  # realisations 0..prefix-1 are done
+    n_used: int = 0
+    stop_reason: str = RUNNING
+    next_free: int = 0  # lowest realisation that may still be pending
+    decided_prefix: int = 0  # the prefix of the last decision
+
+    @property
+    def open(self) -> bool:
+        return self.stop_reason == RUNNING
+
+    def next_pending(self) -> int | None:
+        while self.next_free < len(self.jobs) and self.status[self.next_free] != "pending":
+            self.next_free += 1
+        return self.next_free if self.next_free < len(self.jobs) else None
+
+
+class SequentialScheduler:
+    """Lazily pulled jobs of a sequential campaign, updated as outcomes arrive (module docstring).
+
+    ``jobs``: every job of the campaign (the maximum plan); ``rows``: the store's index rows by job
+    id (status); ``statistics(job_id)``: the stored statistics of a done job; ``retry_failed``:
+    failed realisations are pending again.
+    """
+
+    def __init__(self, jobs: Iterable[Job], rows: dict[str, dict[str, Any]],
+                 statistics: Callable[[str], list[dict[str, Any]]], rule: Decider,
+                 retry_failed: bool = False):
+        self.rule = rule
+        self.cells: dict[Cell, CellState] = {}
+        for job in sorted(jobs, key=lambda j: j.realisation):
+            state = self.cells.get(cell_of(job))
+            if state is None:
+                state = self.cells[cell_of(job)] = CellState(cell_of(job), [], [])
+            assert job.realisation == len(state.jobs), "realisations of a cell must be 0..max-1"
+            stored = rows.get(job.job_id, {}).get("status", "pending")
+            if stored == "failed" and retry_failed:
+                stored = "pending"
+            state.jobs.append(job)
+            state.status.append(stored if stored in ("done", "failed") else "pending")
+        self._statistics = statistics
+        self.in_flight = 0
+        for state in self.cells.values():
+            self._update(state)
+
+    # ------------------------------------------------------------------ handing out jobs
+    def __iter__(self) -> Iterator[Job]:
+        return self
+
+    def has_next(self) -> bool:
+        """Whether :meth:`__next__` has a job (without handing it out)."""
+        return self._pick() is not None
+
+    def __next__(self) -> Job:
+        state = self._pick()
+        if state is None:
+            raise StopIteration
+        r = state.next_pending()
+        state.status[r] = "issued"
+        self.in_flight += 1
+        return state.jobs[r]
+
+    def _pick(self) -> CellState | None:
+        best: CellState | None = None
+        best_r = 0
+        for state in self.cells.values():
+            if not state.open:
+                continue
+            r = state.next_pending()
+            if r is not None and (best is None or r < best_r):
+                best, best_r = state, r
+        return best
+
+    # ------------------------------------------------------------------ outcomes
+    def record(self, job: Job, status: str) -> None:
+        """The outcome of ``job`` (``"done"`` or ``"failed"``) is stored: update its cell."""
+        state = self.cells[cell_of(job)]
+        if state.status[job.realisation] == "issued":
+            self.in_flight -= 1
+        state.status[job.realisation] = status
+        self._update(state)
+
+    def _update(self, state: CellState) -> None:
+        k = state.prefix
+        while k < len(state.jobs) and state.status[k] == "done":
+            k += 1
+        state.prefix = k
+        if not state.open:
+            return
+        if k > state.decided_prefix:  # the prefix grew: decide on it
+            state.decided_prefix = k
+            decision = self._decide(state)
+            if decision.decided:
+                state.n_used, state.stop_reason = int(decision.n_used), str(decision.stop_reason)
+                return
+        state.n_used = k
+        if _blocked(state, k):
+            state.stop_reason = FAILED_REALISATION
+
+    def _decide(self, state: CellState) -> Any:
+        stats = []
+        for r in range(state.prefix):
+            if r not in state.statistics:
+                state.statistics[r] = self._statistics(state.jobs[r].job_id)
+            stats.append(state.statistics[r])
+        return self.rule.decide(state.cell[2], stats)
+
+    # ------------------------------------------------------------------ what is left
+    def estimate_remaining(self) -> int:
+        """Current estimate of the jobs still needed: jobs in flight, plus, for every open cell,
+        the jobs up to its next look that are neither done nor handed out."""
+        left = self.in_flight
+        for state in self.cells.values():
+            if not state.open:
+                continue
+            target = next((n for n in self.rule.looks if n > state.prefix), self.rule.maximum)
+            left += sum(s == "pending" for s in state.status[:target])
+        return left
+
+    @property
+    def finished(self) -> bool:
+        """No cell is open any more."""
+        return all(not s.open for s in self.cells.values())
+
+    def cell_rows(self) -> list[dict[str, Any]]:
+        """One row per cell (:data:`CELL_COLUMNS`), in the campaign's order."""
+        return [
+            {
+                "wind_speed_mps": s.cell[0], "turbulence_intensity": s.cell[1],
+                "variant": s.cell[2], "done": s.status.count("done"),
+                "failed": s.status.count("failed"), "maximum": len(s.jobs), "prefix": s.prefix,
+                "n_used": s.n_used, "stop_reason": s.stop_reason,
+            }
+            for s in self.cells.values()
+        ]
+
+
+def _blocked(state: CellState, k: int) -> bool:
+    return k < len(state.jobs) and state.status[k] == "failed"
+
+
+def write_cells(store_dir: Path, rows: list[dict[str, Any]]) -> None:
+    """Write ``cells.csv`` atomically (a cache of the last decisions, for ``pantowind status``)."""
+    tmp = store_dir / f".{CELLS}.{os.getpid()}.tmp"
+    try:
+        with tmp.open("w", newline="", encoding="utf-8") as fh:
+            w = csv.DictWriter(fh, fieldnames=CELL_COLUMNS, lineterminator="\n")
+            w.writeheader()
+            for row in rows:
+                w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items()})
+        os.replace(tmp, store_dir / CELLS)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+
+
+def read_cells(store_dir: Path) -> dict[Cell, dict[str, Any]]:
+    """The rows of ``cells.csv`` by cell ({} if absent or unreadable)."""
+    out: dict[Cell, dict[str, Any]] = {}
+    ints = ("done", "failed", "maximum", "prefix", "n_used")
+    try:
+        with (store_dir / CELLS).open(newline="", encoding="utf-8") as fh:
+            for row in csv.DictReader(fh):
+                r = {k: (int(v) if k in ints else v) for k, v in row.items()}
+                out[(float(row["wind_speed_mps"]), float(row["turbulence_intensity"]),
+                     row["variant"])] = r
+    except (OSError, ValueError, KeyError, TypeError):
+        return {}
+    return out
