@@ -22,6 +22,7 @@ from ._schema import (
     WindAxes,
     load_campaign,
 )
+from ._sequential import PlanRange, plan_range
 from ._store import JobOutcome, Store, open_store
 
 __all__ = [
@@ -32,6 +33,7 @@ __all__ = [
     "Job",
     "JobExecutor",
     "JobOutcome",
+    "PlanRange",
     "PlannedJob",
     "RunSummary",
     "StoppingSettings",
@@ -45,5 +47,6 @@ __all__ = [
     "load_campaign",
     "open_store",
     "plan",
+    "plan_range",
     "run_campaign",
 ]

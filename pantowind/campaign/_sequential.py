@@ -68,9 +68,7 @@ def decider(campaign: Campaign) -> Decider:
     if decide is None:
         raise ConfigError(f"the job executor {campaign.executor_spec} has no verdict decision; "
                           "expected rule = \"none\"", file=str(campaign.path), key="stopping.rule")
-    schedule = getattr(campaign.executor, "look_schedule", None)
-    looks = tuple(schedule(stop.min_realisations, maximum)) if schedule is not None else tuple(
-        range(stop.min_realisations, maximum + 1))
+    looks = _looks(campaign)
 
     def decide_cell(variant: str, job_statistics: list[list[dict[str, Any]]]) -> Any:
         return decide(campaign.variant(variant).physics, job_statistics,
@@ -255,3 +253,53 @@ def read_cells(store_dir: Path) -> dict[Cell, dict[str, Any]]:
     except (OSError, ValueError, KeyError, TypeError):
         return {}
     return out
+
+
+@dataclass(frozen=True)
+class PlanRange:
+    """The jobs a sequential campaign still has to run, at least and at most.
+
+    ``minimum``: the jobs of the open cells up to their next look (all of them if every cell
+    decides there); ``maximum``: every job of the open cells up to ``[wind] realisations``;
+    ``open_cells`` / ``cells``: the cells not stopped yet / all of them (a cell has stopped when
+    the store's last run decided it, see ``cells.csv``)."""
+
+    minimum: tuple[str, ...]
+    maximum: tuple[str, ...]
+    open_cells: int
+    cells: int
+
+
+def plan_range(campaign: Campaign, jobs: Iterable[Job], status: dict[str, str],
+               store_dir: Path | None = None) -> PlanRange:
+    """:class:`PlanRange` of ``jobs`` whose stored status is ``status[job_id]`` ("done",
+    "failed", "reuse" or "pending"), from the decisions of ``store_dir``'s last run, if any.
+    Reads only; needs no decision (so a dry run needs neither the statistics nor the rule)."""
+    stopped = {c for c, row in (read_cells(store_dir) if store_dir is not None else {}).items()
+               if row["stop_reason"] != RUNNING}
+    by_cell: dict[Cell, list[Job]] = {}
+    for job in jobs:
+        by_cell.setdefault(cell_of(job), []).append(job)
+    looks = _looks(campaign)
+    minimum: list[str] = []
+    maximum: list[str] = []
+    for cell, cell_jobs in by_cell.items():
+        if cell in stopped:
+            continue
+        cell_jobs.sort(key=lambda j: j.realisation)
+        done = 0
+        while done < len(cell_jobs) and status.get(cell_jobs[done].job_id) in ("done", "reuse"):
+            done += 1
+        target = next((n for n in looks if n > done), len(cell_jobs))
+        todo = [j for j in cell_jobs if status.get(j.job_id) not in ("done", "reuse")]
+        maximum += [j.job_id for j in todo]
+        minimum += [j.job_id for j in todo if j.realisation < target]
+    return PlanRange(tuple(minimum), tuple(maximum), len(by_cell) - len(stopped), len(by_cell))
+
+
+def _looks(campaign: Campaign) -> tuple[int, ...]:
+    stop = campaign.stopping
+    schedule = getattr(campaign.executor, "look_schedule", None)
+    if schedule is None:
+        return tuple(range(stop.min_realisations, campaign.axes.realisations + 1))
+    return tuple(schedule(stop.min_realisations, campaign.axes.realisations))

@@ -87,6 +87,8 @@ def run_command(
         shown = ("done", "failed", "reuse", "pending") if reuse else ("done", "failed", "pending")
         counts = {s: sum(p.status == s for p in planned) for s in shown}
         click.echo(", ".join(f"{v} {k}" for k, v in counts.items()))
+        if campaign.stopping.sequential:
+            _echo_plan_range(campaign, planned, out)
         return
     if scheduler and backend != "dask":
         raise click.UsageError("--scheduler needs --backend dask")
@@ -118,16 +120,65 @@ def run_command(
         click.echo(f"damaged record of job {job_id} moved aside and rerun: {why}", err=True)
     for job_id, error in summary.failures:
         click.echo(f"job {job_id} failed: {error.splitlines()[0] if error else ''}", err=True)
+    if summary.cells is not None:
+        _echo_cells_summary(summary.cells)
     click.echo(
         f"{campaign.name}: {summary.done}/{summary.total} done, {summary.failed} failed, "
         f"{summary.pending} pending; ran {summary.ran} job(s) in {summary.wall_s:.1f} s"
         + (f", reused {summary.reused} from --reuse" if summary.reused else "") + "; "
         f"store {out}"
     )
-    if summary.failed:
+    if summary.failed or summary.exit_code:
         click.echo("failed jobs are kept with their error; `--retry-failed` reruns them",
                    err=True)
     sys.exit(summary.exit_code)
+
+
+def _echo_plan_range(campaign, planned, out: Path) -> None:
+    from ..campaign import plan_range
+
+    status = {p.job.job_id: p.status for p in planned}
+    r = plan_range(campaign, [p.job for p in planned], status, out if out.is_dir() else None)
+    stop = campaign.stopping
+    click.echo(
+        f"sequential (stopping rule {stop.rule!r}, min_realisations {stop.min_realisations}, "
+        f"maximum {campaign.axes.realisations} per cell): {r.open_cells} of {r.cells} cells open; "
+        f"minimum plan {len(r.minimum)} jobs (every open cell decided at its next look), "
+        f"maximum plan {len(r.maximum)} jobs (every open cell to its maximum)")
+
+
+def _echo_cells_summary(cells: list[dict]) -> None:
+    reasons: dict[str, int] = {}
+    for c in cells:
+        reasons[c["stop_reason"]] = reasons.get(c["stop_reason"], 0) + 1
+    click.echo("cells: " + ", ".join(f"{n} {why}" for why, n in reasons.items())
+               + f"; the verdicts use {sum(c['n_used'] for c in cells)} realisations")
+
+
+def _cell_state(row) -> str:
+    """``decided at n``, ``maximum reached``, ``running`` or ``failed realisation at r``."""
+    if row.stop_reason == "decided":
+        return f"decided at {row.n_used}"
+    if row.stop_reason == "failed realisation":
+        return f"failed realisation at {row.prefix}"
+    return str(row.stop_reason)
+
+
+def _echo_sequential_status(store, many: bool, width: int) -> None:
+    cells = store.cells()
+    vhead = f"  {'variant':{width}}" if many else ""
+    click.echo(f"{'U_mps':>7}  {'I':>6}{vhead}  {'done/max':>9}  {'failed':>6}  {'used':>4}  state")
+    for row in cells.itertuples(index=False):
+        vcol = f"  {row.variant:{width}}" if many else ""
+        click.echo(
+            f"{_fmt(row.wind_speed_mps):>7}  {_fmt(row.turbulence_intensity):>6}{vcol}"
+            f"  {f'{row.done}/{row.maximum}':>9}  {row.failed:>6}  {row.n_used:>4}  "
+            f"{_cell_state(row)}")
+    vpad = f"  {'':{width}}" if many else ""
+    click.echo(
+        f"{'all':>7}  {'':>6}{vpad}  {f'{cells.done.sum()}/{cells.maximum.sum()}':>9}"
+        f"  {cells.failed.sum():>6}  {cells.n_used.sum():>4}  "
+        f"{(cells.stop_reason != 'running').sum()} of {len(cells)} cells stopped")
 
 
 @click.command("status")
@@ -146,6 +197,14 @@ def status_command(store_dir: Path) -> None:
         click.echo(f"variants: {', '.join(store.variant_names)}")
     width = max(len("variant"), *(len(v) for v in store.variant_names))
     vhead = f"  {'variant':{width}}" if many else ""
+    if store.stopping.sequential:
+        stop = store.stopping
+        click.echo(f"sequential: stopping rule {stop.rule!r}, min_realisations "
+                   f"{stop.min_realisations}, maximum {store.axes.realisations} per cell "
+                   "(decisions as of the run's last index write)")
+        _echo_sequential_status(store, many, width)
+        _echo_failed(store, many)
+        return
     click.echo(f"{'U_mps':>7}  {'I':>6}{vhead}  {'done':>5}  {'failed':>6}  {'pending':>7}  "
                f"{'total':>5}")
     for row in table.itertuples(index=False):
@@ -159,6 +218,10 @@ def status_command(store_dir: Path) -> None:
         f"{'all':>7}  {'':>6}{vpad}  {table['done'].sum():>5}  {table['failed'].sum():>6}"
         f"  {table['missing'].sum():>7}  {table['total'].sum():>5}"
     )
+    _echo_failed(store, many)
+
+
+def _echo_failed(store, many: bool) -> None:
     jobs = store.jobs()
     failed = jobs[jobs.status == "failed"]
     for row in failed.head(20).itertuples(index=False):
