@@ -33,6 +33,10 @@ smoke:
 	rm -rf runs/smoke-variants
 	$(BIN)/pantowind run campaigns/smoke-variants.toml --out runs/smoke-variants
 	$(BIN)/pantowind report runs/smoke-variants --pdf runs/smoke-variants/report.pdf --csv runs/smoke-variants/jobs.csv --summary-csv runs/smoke-variants/summary.csv
+	rm -rf runs/smoke-sequential
+	$(BIN)/pantowind run campaigns/smoke-sequential.toml --out runs/smoke-sequential
+	$(BIN)/pantowind status runs/smoke-sequential
+	$(BIN)/pantowind report runs/smoke-sequential --pdf runs/smoke-sequential/report.pdf --csv runs/smoke-sequential/jobs.csv --summary-csv runs/smoke-sequential/summary.csv
 
 validate:
 	mkdir -p runs

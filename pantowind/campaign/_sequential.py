@@ -5,9 +5,10 @@ A cell is one (U, I, variant) of the campaign; its realisations 0..max-1 are its
 a backend only when it has a free slot): always the lowest realisation not yet handed out among the
 cells still open, cells in the campaign's order on a tie, so that work goes round-robin over the
 open cells and every cell reaches its first look early. After each outcome
-(:meth:`SequentialScheduler.record`) the cell's *done prefix* (realisations 0..k-1 all done) is
-decided on by the executor's ``decision`` (for the dynamics executor
-``pantowind.assessment.cell_decision``), which looks at that prefix only. A cell stops when the
+(:meth:`SequentialScheduler.record`), once a cell's *done prefix* (realisations 0..k-1 all done)
+passes a new look n of the rule's schedule, realisations 0..n-1 are decided on by the executor's
+``decision`` (for the dynamics executor ``pantowind.assessment.cell_decision``), which looks at
+them only. A cell stops when the
 decision is ``decided`` (``stop_reason`` "decided" or "maximum reached"), or when a failed
 realisation ends its prefix before a decision ("failed realisation"); its remaining jobs are not
 handed out. Jobs already running when a cell stops are still stored, unused by its verdict.
@@ -26,7 +27,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from ..errors import ConfigError
+from ..errors import ConfigError, RunStopped
 from ._jobs import Job
 from ._schema import Campaign
 
@@ -89,7 +90,7 @@ class CellState:
     n_used: int = 0
     stop_reason: str = RUNNING
     next_free: int = 0  # lowest realisation that may still be pending
-    decided_prefix: int = 0  # the prefix of the last decision
+    decided_prefix: int = 0  # the look of the last decision
 
     @property
     def open(self) -> bool:
@@ -173,9 +174,10 @@ class SequentialScheduler:
         state.prefix = k
         if not state.open:
             return
-        if k > state.decided_prefix:  # the prefix grew: decide on it
-            state.decided_prefix = k
-            decision = self._decide(state)
+        look = max((n for n in self.rule.looks if n <= k), default=0)
+        if look > state.decided_prefix:  # the prefix passed a new look: decide on 0..look-1
+            state.decided_prefix = look
+            decision = self._decide(state, look)
             if decision.decided:
                 state.n_used, state.stop_reason = int(decision.n_used), str(decision.stop_reason)
                 return
@@ -183,13 +185,19 @@ class SequentialScheduler:
         if _blocked(state, k):
             state.stop_reason = FAILED_REALISATION
 
-    def _decide(self, state: CellState) -> Any:
+    def _decide(self, state: CellState, n: int) -> Any:
         stats = []
-        for r in range(state.prefix):
+        for r in range(n):
             if r not in state.statistics:
                 state.statistics[r] = self._statistics(state.jobs[r].job_id)
             stats.append(state.statistics[r])
-        return self.rule.decide(state.cell[2], stats)
+        try:
+            return self.rule.decide(state.cell[2], stats)
+        except Exception as exc:  # a rule that cannot decide: stop, keep every record
+            u, i, v = state.cell
+            raise RunStopped(f"the stopping rule failed on realisations 0..{n - 1} of U = {u:g} "
+                             f"m/s, I = {i:g}, variant {v} ({type(exc).__name__}: {exc}); every "
+                             "record is kept") from exc
 
     # ------------------------------------------------------------------ what is left
     def estimate_remaining(self) -> int:

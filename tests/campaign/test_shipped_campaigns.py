@@ -69,3 +69,23 @@ def test_attribution_campaign_shares_the_readings_jobs(monkeypatch):
     assert len(others) == 30 and not any(j.job_id in readings_jobs for j in others)
     seeds = {(j.realisation, j.seed) for j in mine}
     assert len(seeds) == a.axes.realisations  # one seed per realisation under every variant
+
+
+def test_sequential_paper_campaign_has_the_paper_axes_and_the_jobs_of_its_fixed_form(
+        monkeypatch, tmp_path):
+    """The sequential study: the full campaign's axes (maximum 200), the parametric rule, and
+    the job ids, seeds and fingerprint of the same file without its [stopping] table."""
+    s, f = _shipped(monkeypatch, "-sequential", "")
+    assert (s.axes.mean_speeds, s.axes.turbulence_intensities, s.axes.realisations,
+            s.axes.base_seed) == (f.axes.mean_speeds, f.axes.turbulence_intensities, 200,
+                                  f.axes.base_seed)
+    assert (s.stopping.rule, s.stopping.min_realisations) == ("verdict", 10)
+    assert s.assessment.verdict_method == "parametric"
+    text = s.text[:s.text.index("\n[stopping]\n")]
+    fixed = tmp_path / "fixed.toml"
+    fixed.write_text(text)
+    plain = load_campaign(fixed)
+    assert plain.stopping.rule == "none"
+    assert plain.fingerprint == s.fingerprint
+    assert [(j.job_id, j.seed) for j in expand_jobs(plain)] == [
+        (j.job_id, j.seed) for j in expand_jobs(s)]
