@@ -135,11 +135,11 @@ def dask_outcomes(session: DaskSession, context: Any, pending: Iterable[Job],
             del futures[future.key]
             future.release()
             yield outcome
-            if queue:
-                try:
+            try:
+                while len(futures) < limit and queue:  # a decision may free several jobs
                     submit()
-                except (OSError, TimeoutError) as exc:
-                    raise RunStopped(_lost(session, exc)) from None
+            except (OSError, TimeoutError) as exc:
+                raise RunStopped(_lost(session, exc)) from None
     finally:
         if futures:
             try:

@@ -4,14 +4,18 @@ A cell is one (U, I, variant) of the campaign; its realisations 0..max-1 are its
 :class:`SequentialScheduler` hands out jobs lazily (:meth:`SequentialScheduler.__next__`, pulled by
 a backend only when it has a free slot): always the lowest realisation not yet handed out among the
 cells still open, cells in the campaign's order on a tie, so that work goes round-robin over the
-open cells and every cell reaches its first look early. After each outcome
-(:meth:`SequentialScheduler.record`), once a cell's *done prefix* (realisations 0..k-1 all done)
-passes a new look n of the rule's schedule, realisations 0..n-1 are decided on by the executor's
-``decision`` (for the dynamics executor ``pantowind.assessment.cell_decision``), which looks at
-them only. A cell stops when the
-decision is ``decided`` (``stop_reason`` "decided" or "maximum reached"), or when a failed
-realisation ends its prefix before a decision ("failed realisation"); its remaining jobs are not
-handed out. Jobs already running when a cell stops are still stored, unused by its verdict.
+open cells and every cell reaches its first look early. A cell's realisations from its next look
+on wait for the decision at that look, so that no job beyond a stopping point is started and the
+store holds the same records whatever the number of workers.
+
+After each outcome (:meth:`SequentialScheduler.record`), once a cell's *done prefix*
+(realisations 0..k-1 all done) passes a new look n of the rule's schedule, realisations 0..n-1
+are decided on by the executor's ``decision`` (for the dynamics executor
+``pantowind.assessment.cell_decision``), which looks at them only. A cell stops when the decision
+is ``decided`` (``stop_reason`` "decided" or "maximum reached"), or when a failed realisation ends
+its prefix before a decision ("failed realisation"); its remaining jobs are not handed out.
+Records beyond a stopping point (from a fixed campaign's store, ``--reuse``, or a resume with
+another ``min_realisations``) are kept, unused by the verdict.
 
 Because a decision depends only on the statistics of the prefix, the stopping point of every cell,
 and so every reported number, is the same whatever the number of workers, the backend, the order
@@ -139,6 +143,10 @@ class SequentialScheduler:
         return self._pick() is not None
 
     def __next__(self) -> Job:
+        """The next job to start; StopIteration when none may start *now*. Unlike a plain
+        iterator it may have jobs again once outcomes in flight are recorded (a look undecided):
+        a backend asks again whenever a slot is free, and is done when nothing is in flight
+        and nothing can be pulled."""
         state = self._pick()
         if state is None:
             raise StopIteration
@@ -154,9 +162,14 @@ class SequentialScheduler:
             if not state.open:
                 continue
             r = state.next_pending()
-            if r is not None and (best is None or r < best_r):
+            if r is not None and r < self._horizon(state) and (best is None or r < best_r):
                 best, best_r = state, r
         return best
+
+    def _horizon(self, state: CellState) -> int:
+        """Realisations below the cell's next look may run; the ones from it on wait for the
+        decision there."""
+        return next((n for n in self.rule.looks if n > state.prefix), self.rule.maximum)
 
     # ------------------------------------------------------------------ outcomes
     def record(self, job: Job, status: str) -> None:
@@ -205,10 +218,8 @@ class SequentialScheduler:
         the jobs up to its next look that are neither done nor handed out."""
         left = self.in_flight
         for state in self.cells.values():
-            if not state.open:
-                continue
-            target = next((n for n in self.rule.looks if n > state.prefix), self.rule.maximum)
-            left += sum(s == "pending" for s in state.status[:target])
+            if state.open:
+                left += state.status[:self._horizon(state)].count("pending")
         return left
 
     @property

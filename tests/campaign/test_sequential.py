@@ -162,11 +162,11 @@ def test_j1_j2_and_dask_stop_every_cell_at_the_same_point_with_the_same_records(
     assert len(used) == sum(n for n, _ in table.values())
     for out in ("j1", "j2", "dask"):
         assert used_contents(tmp_path / out, table) == used
-    # two workers may finish a job beyond a stopping point: kept, unused, at most one per worker
-    # and per stop
-    assert serial.ran <= two.ran <= serial.ran + 2 * len(table)
-    extra = open_store(tmp_path / "j2").cells()
-    assert (extra.done >= extra.n_used).all()
+    # a cell's realisations from its next look on wait for the decision there: no backend
+    # starts a job beyond a stopping point, so every store holds the same records
+    assert one.ran == two.ran == dask.ran == serial.ran == len(used)
+    for out in ("j1", "j2", "dask"):
+        assert store_contents(tmp_path / out) == store_contents(tmp_path / "serial")
 
 
 def test_kill_minus_9_during_a_sequential_run_then_resume_gives_the_same_cells(files, tmp_path):
@@ -282,3 +282,53 @@ def test_status_dry_run_and_the_estimate_of_jobs_still_needed(files, tmp_path):
     assert "0 of 6 cells open; minimum plan 0 jobs" in dry.output
     assert {p.status for p in plan(campaign, out)} == {"done", "pending"}
 
+
+
+# ---------------------------------------------------------------------------- with the real rule
+REAL_RULE = '[assessment]\nverdict_method = "parametric"\nhead_uplift_reference = "start"\n'
+
+
+def test_report_of_a_sequential_campaign_is_byte_identical_on_every_backend_and_after_kill(
+        tmp_path, monkeypatch):
+    """The toy under the real assessment (``AssessedToyExecutor``: run_statistics, cell_decision,
+    look_schedule): the report's summary CSV is the same bytes with -j 1, -j 2, serially and after
+    kill -9 and resume, and its n_used / stop_reason are where the runner stopped (the Dask
+    backend's stores equal the others' record for record, test above)."""
+    from pantowind.assessment import write_report
+
+    executor = "tests.campaign.toy:AssessedToyExecutor"
+    monkeypatch.setenv("PANTOWIND_CAMPAIGN_EXECUTOR", executor)
+    path = tmp_path / "real.toml"
+    path.write_text(toy_text(realisations=20, simulation_extra="sleep_s = 0.1").replace(
+        "[assessment]\n", REAL_RULE))
+    runs = {"serial": run(path, tmp_path / "serial", backend="serial"),
+            "j1": run(path, tmp_path / "j1", n_jobs=1),
+            "j2": run(path, tmp_path / "j2", n_jobs=2)}
+    table = cells(runs["serial"])
+    assert {why for _, why in table.values()} == {"decided"}
+    assert min(n for n, _ in table.values()) < max(n for n, _ in table.values()) < 20
+
+    out = tmp_path / "killed"
+    rng = random.Random(19122026)
+    for n_jobs in (2, 1, 2):
+        proc = _start(path, out, n_jobs=n_jobs, PANTOWIND_CAMPAIGN_EXECUTOR=executor)
+        assert _kill_after(proc, rng.uniform(1.5, 3.0)) == -signal.SIGKILL
+    final = _start(path, out, n_jobs=2, PANTOWIND_CAMPAIGN_EXECUTOR=executor)
+    assert final.wait(timeout=180) == 0, final.communicate()[1]
+    final.communicate()
+
+    texts = {}
+    for name in ("serial", "j1", "j2", "killed"):
+        assert cells(open_store(tmp_path / name)) == table, name
+        write_report(open_store(tmp_path / name), summary_csv=tmp_path / f"{name}.csv")
+        texts[name] = (tmp_path / f"{name}.csv").read_bytes()
+    assert all(t == texts["serial"] for t in texts.values())
+
+    import pandas as pd
+
+    summary = pd.read_csv(tmp_path / "serial.csv")
+    judged = summary[summary.verdict.notna()]
+    assert len(judged) == 4 * len(table)  # four criteria per cell
+    for row in judged.itertuples(index=False):
+        n, why = table[(row.wind_speed_mps, row.turbulence_intensity, row.variant)]
+        assert (row.n_used, row.stop_reason, row.verdict_method) == (n, why, "parametric")

@@ -43,6 +43,7 @@ class ToyConfig:
     crash_speeds: tuple[float, ...] = ()
     ignore_sigterm: bool = False
     decision_t: float = 40.0
+    assessment_settings: object = None  # AssessmentSettings for AssessedToyExecutor
 
 
 @dataclass(frozen=True)
@@ -84,6 +85,7 @@ class ToyExecutor:
         sim = root.table("simulation")
         record = root.table("record", required=False)
         assessment = root.table("assessment", required=False)
+        settings = self.read_assessment(assessment)
         zeta = model.number("damping_ratio", default=0.05, positive=True, exclusive_maximum=1.0)
         dt = sim.number("time_step", default=0.002, positive=True)
         interval = record.number("interval", default=0.01, positive=True)
@@ -111,7 +113,12 @@ class ToyExecutor:
             statistics_fail_speeds=tuple(assessment.number_list("fail_speeds", default=[])),
             crash_speeds=tuple(sim.number_list("crash_speeds", default=[])),
             ignore_sigterm=sim.boolean("ignore_sigterm", default=False),
+            assessment_settings=settings,
         )
+
+    def read_assessment(self, assessment: TableReader):
+        """The real assessment settings from ``[assessment]`` (none for the plain toy)."""
+        return None
 
     def describe(self, config: ToyConfig) -> ToyConfig:
         return config
@@ -229,3 +236,33 @@ class ToyExecutor:
                 "n_samples": int(f.size),
             })
         return out
+
+
+class AssessedToyExecutor(ToyExecutor):
+    """The toy under the real assessment: ``[assessment]`` also holds the assessment's keys
+    (``pantowind.assessment.read_assessment_settings``), the statistics are
+    ``pantowind.assessment.run_statistics`` of the toy's run, and the stopping decision and looks
+    are ``pantowind.assessment``'s
+    (``cell_decision``, ``look_schedule``), so that ``pantowind report`` works on its stores."""
+
+    def read_assessment(self, assessment: TableReader):
+        from pantowind.assessment import read_assessment_settings
+
+        return read_assessment_settings(assessment)
+
+    def statistics(self, config: ToyConfig, result: RunResult) -> list[dict]:
+        from pantowind.assessment import run_statistics
+
+        return run_statistics(result, config.assessment_settings)
+
+    def look_schedule(self, min_realisations: int, max_realisations: int) -> tuple[int, ...]:
+        from pantowind.assessment import look_schedule
+
+        return look_schedule(min_realisations, max_realisations)
+
+    def decision(self, config: ToyConfig, job_statistics: list[list[dict]], *,
+                 min_realisations: int, max_realisations: int):
+        from pantowind.assessment import cell_decision
+
+        return cell_decision(job_statistics, config.assessment_settings,
+                             min_realisations=min_realisations, max_realisations=max_realisations)
