@@ -833,31 +833,54 @@ class Store:
         d = self.manifest.get("stopping") or {}
         return StoppingSettings(str(d.get("rule", "none")), int(d.get("min_realisations", 10)))
 
-    def cells(self) -> Any:
-        """pandas DataFrame per (U, I, variant) of a sequential campaign, as its last run decided
-        (``cells.csv``, written with the index): ``done, failed, maximum`` [realisations],
-        ``prefix`` (realisations 0..prefix-1 done), ``n_used`` (realisations the verdict uses;
-        records beyond it are kept, unused), ``stop_reason`` ("decided", "maximum reached",
-        "failed realisation" or "running"). Counts are the records' own (current even while a
-        run writes); a cell not yet seen by a run is "running" with n_used 0."""
-        import pandas as pd
-
-        from ._sequential import CELL_COLUMNS, RUNNING, read_cells
+    def cell_rows(self) -> list[dict[str, Any]]:
+        """One dict per (U, I, variant) of a sequential campaign (campaign order), as its last run
+        decided it (``cells.csv``, written with the index): ``done, failed, maximum``
+        [realisations], ``prefix`` (realisations 0..prefix-1 done), ``n_used`` (realisations the
+        verdict uses; records beyond it are kept, unused), ``stop_reason`` ("decided", "maximum
+        reached", "failed realisation" or "running"). The counts are the records' own (current
+        even while a run writes); a cell no run has decided on yet is "running" with n_used 0.
+        Reads the index only (no record, no pandas)."""
+        from ._sequential import RUNNING, cell_of, read_cells
 
         decided = read_cells(self.path)
-        table = self.status_table()
-        out = []
-        for row in table.itertuples(index=False):
-            key = (float(row.wind_speed_mps), float(row.turbulence_intensity), row.variant)
-            last = decided.get(key, {})
-            out.append({
-                "wind_speed_mps": row.wind_speed_mps, "turbulence_intensity":
-                row.turbulence_intensity, "variant": row.variant, "done": int(row.done),
-                "failed": int(row.failed), "maximum": int(row.total),
-                "prefix": int(last.get("prefix", 0)), "n_used": int(last.get("n_used", 0)),
-                "stop_reason": last.get("stop_reason", RUNNING),
-            })
-        return pd.DataFrame(out, columns=CELL_COLUMNS)
+        rows = scan_records(self.path)
+        out: dict[tuple[float, float, str], dict[str, Any]] = {}
+        for job in self.expected_jobs():
+            key = cell_of(job)
+            if key not in out:
+                last = decided.get(key, {})
+                out[key] = {"wind_speed_mps": key[0], "turbulence_intensity": key[1],
+                            "variant": key[2], "done": 0, "failed": 0, "maximum": 0,
+                            "prefix": int(last.get("prefix", 0)),
+                            "n_used": int(last.get("n_used", 0)),
+                            "stop_reason": last.get("stop_reason", RUNNING)}
+            cell = out[key]
+            cell["maximum"] += 1
+            status = rows.get(job.job_id, {}).get("status")
+            if status in ("done", "failed"):
+                cell[status] += 1
+        return list(out.values())
+
+    def cells(self) -> Any:
+        """:meth:`cell_rows` as a pandas DataFrame (columns ``_sequential.CELL_COLUMNS``)."""
+        import pandas as pd
+
+        from ._sequential import CELL_COLUMNS
+
+        return pd.DataFrame(self.cell_rows(), columns=CELL_COLUMNS)
+
+    def failed_jobs(self) -> list[dict[str, Any]]:
+        """The failed jobs in campaign order: ``job_id, wind_speed_mps, turbulence_intensity,
+        variant, realisation, error`` (the index only, no pandas)."""
+        rows = scan_records(self.path)
+        return [
+            {"job_id": j.job_id, "wind_speed_mps": j.wind_speed_mps,
+             "turbulence_intensity": j.turbulence_intensity, "variant": j.variant,
+             "realisation": j.realisation, "error": rows[j.job_id].get("error") or ""}
+            for j in self.expected_jobs()
+            if rows.get(j.job_id, {}).get("status") == "failed"
+        ]
 
 
 def open_store(store_dir: str | Path) -> Store:

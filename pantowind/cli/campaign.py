@@ -155,30 +155,32 @@ def _echo_cells_summary(cells: list[dict]) -> None:
                + f"; the verdicts use {sum(c['n_used'] for c in cells)} realisations")
 
 
-def _cell_state(row) -> str:
+def _cell_state(row: dict) -> str:
     """``decided at n``, ``maximum reached``, ``running`` or ``failed realisation at r``."""
-    if row.stop_reason == "decided":
-        return f"decided at {row.n_used}"
-    if row.stop_reason == "failed realisation":
-        return f"failed realisation at {row.prefix}"
-    return str(row.stop_reason)
+    if row["stop_reason"] == "decided":
+        return f"decided at {row['n_used']}"
+    if row["stop_reason"] == "failed realisation":
+        return f"failed realisation at {row['prefix']}"
+    return str(row["stop_reason"])
 
 
 def _echo_sequential_status(store, many: bool, width: int) -> None:
-    cells = store.cells()
+    cells = store.cell_rows()
     vhead = f"  {'variant':{width}}" if many else ""
     click.echo(f"{'U_mps':>7}  {'I':>6}{vhead}  {'done/max':>9}  {'failed':>6}  {'used':>4}  state")
-    for row in cells.itertuples(index=False):
-        vcol = f"  {row.variant:{width}}" if many else ""
+    for row in cells:
+        vcol = f"  {row['variant']:{width}}" if many else ""
+        count = f"{row['done']}/{row['maximum']}"
         click.echo(
-            f"{_fmt(row.wind_speed_mps):>7}  {_fmt(row.turbulence_intensity):>6}{vcol}"
-            f"  {f'{row.done}/{row.maximum}':>9}  {row.failed:>6}  {row.n_used:>4}  "
+            f"{_fmt(row['wind_speed_mps']):>7}  {_fmt(row['turbulence_intensity']):>6}{vcol}"
+            f"  {count:>9}  {row['failed']:>6}  {row['n_used']:>4}  "
             f"{_cell_state(row)}")
+    total = f"{sum(c['done'] for c in cells)}/{sum(c['maximum'] for c in cells)}"
+    stopped = sum(c["stop_reason"] != "running" for c in cells)
     vpad = f"  {'':{width}}" if many else ""
     click.echo(
-        f"{'all':>7}  {'':>6}{vpad}  {f'{cells.done.sum()}/{cells.maximum.sum()}':>9}"
-        f"  {cells.failed.sum():>6}  {cells.n_used.sum():>4}  "
-        f"{(cells.stop_reason != 'running').sum()} of {len(cells)} cells stopped")
+        f"{'all':>7}  {'':>6}{vpad}  {total:>9}  {sum(c['failed'] for c in cells):>6}"
+        f"  {sum(c['n_used'] for c in cells):>4}  {stopped} of {len(cells)} cells stopped")
 
 
 @click.command("status")
@@ -189,7 +191,6 @@ def status_command(store_dir: Path) -> None:
     from ..campaign import open_store
 
     store = open_store(store_dir)
-    table = store.status_table()
     many = len(store.variant_names) > 1
     click.echo(f"campaign {store.name}  fingerprint {store.fingerprint[:16]}  "
                f"pantowind {store.package_version}")
@@ -205,6 +206,7 @@ def status_command(store_dir: Path) -> None:
         _echo_sequential_status(store, many, width)
         _echo_failed(store, many)
         return
+    table = store.status_table()
     click.echo(f"{'U_mps':>7}  {'I':>6}{vhead}  {'done':>5}  {'failed':>6}  {'pending':>7}  "
                f"{'total':>5}")
     for row in table.itertuples(index=False):
@@ -222,12 +224,12 @@ def status_command(store_dir: Path) -> None:
 
 
 def _echo_failed(store, many: bool) -> None:
-    jobs = store.jobs()
-    failed = jobs[jobs.status == "failed"]
-    for row in failed.head(20).itertuples(index=False):
-        vtext = f" variant={row.variant}" if many else ""
-        click.echo(f"failed {row.job_id} U={_fmt(row.wind_speed_mps)} "
-                   f"I={_fmt(row.turbulence_intensity)}{vtext} r={row.realisation}: {row.error}")
+    failed = store.failed_jobs()
+    for row in failed[:20]:
+        vtext = f" variant={row['variant']}" if many else ""
+        click.echo(f"failed {row['job_id']} U={_fmt(row['wind_speed_mps'])} "
+                   f"I={_fmt(row['turbulence_intensity'])}{vtext} r={row['realisation']}: "
+                   f"{row['error']}")
     if len(failed) > 20:
         click.echo(f"... and {len(failed) - 20} more failed jobs")
 
