@@ -89,3 +89,12 @@ def test_sequential_paper_campaign_has_the_paper_axes_and_the_jobs_of_its_fixed_
     assert plain.fingerprint == s.fingerprint
     assert [(j.job_id, j.seed) for j in expand_jobs(plain)] == [
         (j.job_id, j.seed) for j in expand_jobs(s)]
+
+
+def test_smoke_sequential_campaign_is_sequential_and_small(monkeypatch):
+    """CI size: 2 cells of at most 10 realisations, looks from 5 on."""
+    monkeypatch.delenv("PANTOWIND_CAMPAIGN_EXECUTOR")
+    c = load_campaign(REPO / "campaigns" / "smoke-sequential.toml")
+    assert (c.stopping.rule, c.stopping.min_realisations, c.axes.realisations) == (
+        "verdict", 5, 10)
+    assert len(c.axes.mean_speeds) * len(c.axes.turbulence_intensities) == 2
