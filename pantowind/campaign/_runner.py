@@ -343,7 +343,10 @@ def _run(
         found_done=sum(s == "done" for s in status.values()),
         rerun_damaged=list(writer.moved_aside),
     )
-    _sequential_progress(summary, feed, writer)
+    try:
+        _sequential_progress(summary, feed, writer)
+    except OSError as exc:
+        raise RunStopped(_write_failure(writer, exc, "cannot write the cells of")) from None
     if not pending:
         return summary
 
