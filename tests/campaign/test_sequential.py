@@ -320,7 +320,8 @@ def test_report_of_a_sequential_campaign_is_byte_identical_on_every_backend_and_
     texts = {}
     for name in ("serial", "j1", "j2", "killed"):
         assert cells(open_store(tmp_path / name)) == table, name
-        write_report(open_store(tmp_path / name), summary_csv=tmp_path / f"{name}.csv")
+        write_report(open_store(tmp_path / name), pdf=None, csv=None,
+                     summary_csv=tmp_path / f"{name}.csv")
         texts[name] = (tmp_path / f"{name}.csv").read_bytes()
     assert all(t == texts["serial"] for t in texts.values())
 
