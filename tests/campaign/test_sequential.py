@@ -169,6 +169,18 @@ def test_j1_j2_and_dask_stop_every_cell_at_the_same_point_with_the_same_records(
         assert store_contents(tmp_path / out) == store_contents(tmp_path / "serial")
 
 
+def test_with_more_workers_than_one_cell_needs_no_job_beyond_its_stopping_point_starts(
+        tmp_path):
+    """One cell and two workers: realisations from the next look on wait for its decision, so
+    the run stops with exactly the realisations its verdict uses (nothing started beyond)."""
+    path = tmp_path / "one.toml"
+    path.write_text(toy_text(speeds=(20.0,), intensities=(0.1,)))
+    summary = run(path, tmp_path / "j2", n_jobs=2)
+    ((n, why),) = cells(summary).values()
+    assert (n, why) == (MIN, "decided")
+    assert summary.ran == MIN and len(record_files(tmp_path / "j2")) == MIN
+
+
 def test_kill_minus_9_during_a_sequential_run_then_resume_gives_the_same_cells(files, tmp_path):
     seq, _ = files(simulation_extra="sleep_s = 0.15")
     ref = run(seq, tmp_path / "ref", backend="serial")
