@@ -20,7 +20,7 @@ from pantowind.campaign import expand_jobs, load_campaign, open_store, plan, run
 from pantowind.campaign._sequential import SequentialScheduler, decider
 from pantowind.campaign._store import verify_job_record
 from pantowind.cli import main
-from pantowind.errors import ConfigError
+from pantowind.errors import ConfigError, SimulationError
 
 from . import toy
 from .conftest import CLI, campaign_text, record_files, store_contents, subprocess_env
@@ -240,6 +240,34 @@ def test_a_failed_realisation_stops_only_its_cell(files, tmp_path):
     assert summary.failed == 2  # one job per failed cell: nothing more was handed out for it
     out = CliRunner().invoke(main, ["status", str(tmp_path / "broken")]).output
     assert out.count("failed realisation at 0") == 2
+
+
+def test_retry_failed_runs_the_failed_realisation_and_the_cell_goes_on(files, tmp_path,
+                                                                       monkeypatch):
+    seq, _ = files()
+    reference = cells(run(seq, tmp_path / "ref", backend="serial"))
+    campaign = load_campaign(seq)
+    victim = next(j for j in expand_jobs(campaign)
+                  if (j.wind_speed_mps, j.turbulence_intensity, j.realisation) == (20.0, 0.1, 1))
+    original = toy.ToyExecutor.run
+
+    def failing(self, prepared, mean_wind_speed, turbulence_intensity, seed):
+        if seed == victim.seed and (mean_wind_speed, turbulence_intensity) == (20.0, 0.1):
+            raise SimulationError("toy failure of one realisation")
+        return original(self, prepared, mean_wind_speed, turbulence_intensity, seed)
+
+    out = tmp_path / "out"
+    with monkeypatch.context() as m:
+        m.setattr(toy.ToyExecutor, "run", failing)
+        first = run(seq, out, backend="serial")
+    table = cells(first)
+    assert table[(20.0, 0.1, "default")] == (1, "failed realisation")
+    assert {k: v for k, v in table.items() if k[:2] != (20.0, 0.1)} == {
+        k: v for k, v in reference.items() if k[:2] != (20.0, 0.1)}
+    assert first.exit_code == 1
+    assert run(seq, out, backend="serial").ran == 0  # without --retry-failed the cell stays
+    again = run(seq, out, backend="serial", retry_failed=True)
+    assert cells(again) == reference and again.exit_code == 0
 
 
 # ---------------------------------------------------------------------------- fixed <-> sequential
