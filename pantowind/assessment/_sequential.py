@@ -150,15 +150,16 @@ def criterion_row(values: np.ndarray, crit: Criterion, settings: AssessmentSetti
                alpha_binomial=alpha_binomial, verdict=b_verdict, verdict_method="binomial",
                family="", fallback="", alpha_parametric=float("nan"))
     family = settings.family_for(crit.statistic)
+    parametric = settings.method_for(crit.statistic) == "parametric"
     par = None
-    if family:
+    if family and (bounds or parametric):  # the binomial rule needs the fit only for the report
         par = parametric_assessment(v, crit.limit, crit.kind, family, a, alpha_parametric,
                                     bounds=bounds)
         row.update(family=family, alpha_parametric=alpha_parametric,
                    **{key: par[key] for key in PARAMETRIC_KEYS})
     else:
         row.update({key: float("nan") for key in PARAMETRIC_KEYS})
-    if settings.method_for(crit.statistic) != "parametric" or n == 0:
+    if not parametric or n == 0:
         return row
     if par is None:
         row["fallback"] = "no family for this statistic"
@@ -207,18 +208,31 @@ class CellDecision:
 
 
 def prefix_rows(job_statistics: Sequence[Sequence[dict]], n: int, settings: AssessmentSettings,
-                alpha_parametric: float, sequential: bool = True) -> tuple[dict, ...]:
-    """Rows of :class:`CellDecision` from realisations 0..n-1."""
+                alpha_parametric: float, sequential: bool = True, bounds: bool = True
+                ) -> tuple[dict, ...]:
+    """Rows of :class:`CellDecision` from realisations 0..n-1 (``bounds``: see
+    :func:`criterion_row`)."""
     alpha = 1.0 - settings.verdict_confidence_level
     n_p = max((len(s) for s in job_statistics[:n]), default=0)
     rows = []
     for p in range(n_p):
         for crit in criteria(settings):
-            values = [float(s[p][crit.statistic]) for s in job_statistics[:n] if p < len(s)]
+            values = [_value(s[p], crit.statistic, settings) for s in job_statistics[:n]
+                      if p < len(s)]
             row = criterion_row(np.array(values), crit, settings, alpha, alpha_parametric,
-                                sequential)
+                                sequential, bounds)
             rows.append({"pantograph": p, **row})
     return tuple(rows)
+
+
+def _value(stats: dict, statistic: str, settings: AssessmentSettings) -> float:
+    """``stats[statistic]``; the head uplift from ``settings.head_uplift_reference`` where the
+    statistics carry it (as :func:`pantowind.assessment.run_statistics` stores them)."""
+    if statistic == "max_head_uplift_m":
+        key = f"max_head_uplift_{settings.head_uplift_reference}_m"
+        if key in stats:
+            return float(stats[key])
+    return float(stats[statistic])
 
 
 def _all_decided(rows: Sequence[dict]) -> bool:
@@ -232,23 +246,22 @@ def cell_decision(job_statistics: Sequence[Sequence[dict]], settings: Assessment
 
     ``job_statistics[r]`` are the statistics of realisation r (one dict per pantograph, as
     :func:`pantowind.assessment.run_statistics` returns) for the contiguous prefix of done
-    realisations of one cell. The look at n uses realisations 0..n-1 only. Without a decided
-    look: ``"maximum reached"`` with n_used = max once ``len >= max``, else ``"running"`` with
+    realisations of one cell; the head uplift is read from ``settings.head_uplift_reference``
+    where the dicts carry it (``max_head_uplift_<reference>_m``), as the report does. The look
+    at n uses realisations 0..n-1 only. Without a decided look: ``"maximum reached"`` with
+    n_used = max once ``len >= max``, else ``"running"`` with
     n_used = len (rows provisional, at the error of the last look passed). Pure: the same input
     gives the same output.
     """
     looks = look_schedule(min_realisations, max_realisations)
     alphas = look_alphas(looks, 1.0 - settings.verdict_confidence_level)
     have = len(job_statistics)
-    rows: tuple[dict, ...] = ()
-    for n, a in zip(looks, alphas, strict=True):
-        if n > have:
-            break
-        rows = prefix_rows(job_statistics, n, settings, a)
-        if _all_decided(rows):
-            return CellDecision(n, DECIDED, rows)
+    passed = [(n, a) for n, a in zip(looks, alphas, strict=True) if n <= have]
+    for n, a in passed:  # the verdicts do not need the bounds: those only at the end
+        if _all_decided(prefix_rows(job_statistics, n, settings, a, bounds=False)):
+            return CellDecision(n, DECIDED, prefix_rows(job_statistics, n, settings, a))
     if have >= looks[-1]:
-        return CellDecision(looks[-1], MAXIMUM_REACHED, rows)
-    passed = [a for n, a in zip(looks, alphas, strict=True) if n <= have]
-    rows = prefix_rows(job_statistics, have, settings, passed[-1] if passed else alphas[0])
-    return CellDecision(have, RUNNING, rows)
+        return CellDecision(looks[-1], MAXIMUM_REACHED,
+                            prefix_rows(job_statistics, looks[-1], settings, alphas[-1]))
+    alpha = passed[-1][1] if passed else alphas[0]
+    return CellDecision(have, RUNNING, prefix_rows(job_statistics, have, settings, alpha))

@@ -3,8 +3,9 @@ verdict rules"): the share of wrong verdicts and the realisations used, for the 
 and for "peeking" at the fixed-n rules at the same looks.
 
 Every replication is one cell with one criterion. A verdict is wrong when it is "acceptable" while
-the true exceedance probability is >= the allowed share, or "not acceptable" while it is <= the
-allowed share (at the allowed share itself both are wrong). The verdicts come from
+the true exceedance probability p is above the allowed share a, or "not acceptable" while p <= a.
+At p = a the share of "acceptable" verdicts is also reported: it is the limit of the error of
+"acceptable" as p comes down to a. The verdicts come from
 :func:`pantowind.assessment._sequential.criterion_row`, the function :func:`cell_decision` uses.
 """
 
@@ -45,12 +46,15 @@ class StudyResult:
     @property
     def wrong(self) -> np.ndarray:
         a, p = self.allowed_share, self.p_true
-        return ((self.verdicts == ACCEPTABLE) & (p >= a)) | (
+        return ((self.verdicts == ACCEPTABLE) & (p > a)) | (
             (self.verdicts == NOT_ACCEPTABLE) & (p <= a))
 
     def summary(self) -> dict:
         n = self.n_used
-        return dict(wrong=float(self.wrong.mean()), mean_n=float(n.mean()),
+        return dict(wrong=float(self.wrong.mean()),
+                    acceptable=float((self.verdicts == ACCEPTABLE).mean()),
+                    not_acceptable=float((self.verdicts == NOT_ACCEPTABLE).mean()),
+                    mean_n=float(n.mean()),
                     p95_n=float(np.percentile(n, 95)),
                     decided=float(np.isin(self.verdicts, (ACCEPTABLE, NOT_ACCEPTABLE)).mean()))
 
@@ -102,6 +106,16 @@ def parametric_study(distribution: str, p: float, reps: int, rule: str,
     seq = rule == "sequential"
 
     fam = settings.family_for(crit.statistic)
+    binomial = replace(settings, verdict_method="binomial")
+    fallback: dict[tuple[int, int], str] = {}
+
+    def binomial_verdict(k: int, n: int) -> str:
+        """What criterion_row gives where the check rejects: the binomial rule on k of n."""
+        if (k, n) not in fallback:
+            values = np.r_[np.full(k, limit + 1.0), np.full(n - k, limit - 1.0)]
+            fallback[k, n] = criterion_row(values, crit, binomial, alpha_b, alpha_b, seq,
+                                           bounds=False)["verdict"]
+        return fallback[k, n]
 
     def decide(rows: np.ndarray, n: int, alpha: float) -> np.ndarray:
         code, _ = parametric_verdicts(x[rows, :n], limit, crit.kind, fam,
@@ -109,8 +123,7 @@ def parametric_study(distribution: str, p: float, reps: int, rule: str,
                                       settings.distribution_check_level)
         out = np.array([_CODES.get(c, "") for c in code], dtype=object)
         for j in np.flatnonzero(code == 2):  # fallback to the binomial rule, as in the report
-            out[j] = criterion_row(x[rows[j], :n], crit, settings, alpha_b, alpha, seq,
-                                   bounds=False)["verdict"]
+            out[j] = binomial_verdict(int(np.count_nonzero(x[rows[j], :n] > limit)), n)
         return out
 
     return _walk_rows(decide, reps, looks, alphas, p, settings.verdict_allowed_share)

@@ -157,8 +157,18 @@ def _stream(rng, n, stat_max=(368.0, 7.8), stat_min=(79.5, 6.0)):
                   max_head_uplift_m=0.12 + 0.005 * rng.gumbel())] for _ in range(n)]
 
 
+GUMBEL_MAXIMA = (("max_head_uplift_m", "gumbel"), ("max_lateral_deviation_m", "gumbel"))
 PARAMETRIC = AssessmentSettings(stat_max_limit_N=450.0, verdict_method="parametric",
-                                parametric_families=(("stat_max_N", "normal"),))
+                                parametric_families=GUMBEL_MAXIMA)
+
+
+def test_statistic_without_family_stays_binomial():
+    s = AssessmentSettings(stat_max_limit_N=450.0, verdict_method="parametric")
+    d = cell_decision(_stream(np.random.default_rng(8), 10), s, min_realisations=10,
+                      max_realisations=200)
+    uplift = next(r for r in d.rows if r["statistic"] == "max_head_uplift_m")
+    assert uplift["verdict_method"] == "binomial" and uplift["fallback"].startswith("no family")
+    assert uplift["verdict"] == "undecided" and d.stop_reason == "running"
 
 
 def test_cell_decision_parametric_stops_at_the_first_look_with_iso_bounds():
@@ -173,7 +183,8 @@ def test_cell_decision_parametric_stops_at_the_first_look_with_iso_bounds():
     assert row["verdict_method"] == "parametric" and row["verdict"] == "acceptable"
     # realisations beyond the prefix do not matter
     later = stats[:10] + _stream(np.random.default_rng(99), 50, stat_max=(600.0, 50.0))
-    assert cell_decision(later, PARAMETRIC, min_realisations=10, max_realisations=200) == d
+    assert repr(cell_decision(later, PARAMETRIC, min_realisations=10,
+                              max_realisations=200)) == repr(d)
 
 
 def test_cell_decision_binomial_running_decided_and_maximum():
@@ -185,7 +196,8 @@ def test_cell_decision_binomial_running_decided_and_maximum():
     # no violation anywhere: every criterion acceptable at the first look >= 88
     assert (done.n_used, done.stop_reason) == (90, "decided")
     assert {r["verdict"] for r in done.rows} == {"acceptable"}
-    assert done == cell_decision(stats, s, min_realisations=10, max_realisations=200)
+    again = cell_decision(stats, s, min_realisations=10, max_realisations=200)
+    assert repr(done) == repr(again)  # deterministic (repr: the rows hold NaN)
     # head uplift right at its limit in 5 % of the realisations: never decided
     rng = np.random.default_rng(1)
     for st in stats:
@@ -210,7 +222,10 @@ def test_distribution_check_rejection_falls_back_to_binomial():
 def test_sequential_binomial_error_rate_at_most_alpha(p):
     reps = 4000
     r = bernoulli_study(p, reps, "sequential", AssessmentSettings(), seed=1)
-    assert r.summary()["wrong"] <= _upper(reps)
+    m = r.summary()
+    assert m["wrong"] <= _upper(reps)
+    if p == 0.05:  # the error of "acceptable" as p comes down to the allowed share
+        assert m["acceptable"] <= _upper(reps)
 
 
 def test_peeking_at_the_fixed_binomial_rule_inflates_the_error():
@@ -223,13 +238,15 @@ def test_peeking_at_the_fixed_binomial_rule_inflates_the_error():
 def test_sequential_parametric_error_rate_at_most_alpha(dist):
     reps = 2000
     r = parametric_study(dist, 0.05, reps, "sequential", AssessmentSettings(), seed=2)
-    assert r.summary()["wrong"] <= _upper(reps)
+    m = r.summary()
+    assert m["wrong"] <= _upper(reps) and m["acceptable"] <= _upper(reps)
 
 
 def test_peeking_at_the_fixed_tolerance_rule_inflates_the_error():
     reps = 2000
     r = parametric_study("normal", 0.05, reps, "peeking", AssessmentSettings(), seed=2)
-    assert r.summary()["wrong"] > _upper(reps)
+    m = r.summary()
+    assert m["wrong"] > _upper(reps) and m["acceptable"] > _upper(reps)
 
 
 # ---------------------------------------------------------------- settings
@@ -243,6 +260,7 @@ def test_verdict_method_settings_from_toml():
     assert s.method_for("stat_max_N") == "parametric"
     assert s.method_for("max_lateral_deviation_m") == "binomial"
     assert s.family_for("stat_max_N") == "gumbel" and s.family_for("stat_min_N") == "normal"
+    assert s.family_for("max_head_uplift_m") == ""  # no default family: binomial
     for bad, key in [({"verdict_method": "bayes"}, "assessment.verdict_method"),
                      ({"verdict_methods": {"mean_N": "binomial"}}, "assessment.verdict_methods"),
                      ({"parametric_families": {"stat_max_N": "weibull"}},
@@ -264,7 +282,8 @@ def _sequential_store(max_r=40):
                                   max_lateral_deviation_m=0.3 + 0.01 * rng.gumbel(),
                                   max_head_uplift_m=0.1 + 0.005 * rng.gumbel())
                              for _ in range(max_r)]
-    settings = AssessmentSettings(stat_max_limit_N=450.0, verdict_method="parametric")
+    settings = AssessmentSettings(stat_max_limit_N=450.0, verdict_method="parametric",
+                                  parametric_families=GUMBEL_MAXIMA)
     campaign = FakeCampaign(assessment=settings, stopping=FakeStopping("verdict", 10),
                             axes=FakeAxes(max_r))
     return statistics_store(values, campaign=campaign)
@@ -306,3 +325,64 @@ def test_fixed_campaign_keeps_the_fixed_rule():
     jobs = t.jobs[t.jobs["wind_speed_mps"] == 20.0]["stat_min_N"].to_numpy()
     k = sps.nct.ppf(0.95, 39, math.sqrt(40) * sps.norm.isf(0.05)) / math.sqrt(40)
     assert row["tolerance_bound"] == pytest.approx(jobs.mean() - k * jobs.std(ddof=1), rel=1e-9)
+
+
+def test_verdict_method_settings_enter_the_fingerprint_only_when_set():
+    from pantowind.assessment import fingerprint_form
+
+    base = fingerprint_form(AssessmentSettings())
+    assert not {"verdict_method", "verdict_methods", "parametric_families",
+                "distribution_check_level"} & set(base)
+    form = fingerprint_form(AssessmentSettings(verdict_method="parametric",
+                                               parametric_families=GUMBEL_MAXIMA))
+    assert form["verdict_method"] == "parametric" and "parametric_families" in form
+
+
+def test_sequential_cell_waits_for_its_first_realisation():
+    # realisation 0 of the 20 m/s cell not done yet: its prefix is empty, whatever came after
+    store = _sequential_store()
+    first = (store.jobs_df["wind_speed_mps"] == 20.0) & (store.jobs_df["realisation"] == 0)
+    store.jobs_df.loc[first, "status"] = "missing"
+    t = collect(store)
+    crit = t.summary[t.summary["limit"].notna() & (t.summary["wind_speed_mps"] == 20.0)]
+    assert (crit["stop_reason"] == "running").all() and (crit["n_used"] == 0).all()
+    assert (crit["verdict"] == "no data").all()
+    assert not t.jobs.loc[t.jobs["wind_speed_mps"] == 20.0, "used_for_verdict"].any()
+    other = t.summary[t.summary["limit"].notna() & (t.summary["wind_speed_mps"] == 30.0)]
+    assert (other["stop_reason"] == "decided").all()
+
+
+def test_study_verdicts_are_those_of_criterion_row():
+    # the vectorised study path (and its fallback cache) against criterion_row, row by row
+    from dataclasses import replace
+
+    from pantowind.assessment._ensemble import Criterion
+    from pantowind.assessment._sequential import criterion_row
+
+    s = replace(AssessmentSettings(), verdict_method="parametric",
+                parametric_families=(("stat_max_N", "normal"),))
+    r = parametric_study("lognormal", 0.05, 60, "sequential", s, min_realisations=10,
+                         max_realisations=40, seed=3, family="normal")
+    rng = np.random.default_rng([3, 1])  # the study's stream for "lognormal"
+    x = sps.lognorm(0.3, scale=200.0).rvs(size=(60, 40), random_state=rng)
+    crit = Criterion("stat_max_N", float(sps.lognorm(0.3, scale=200.0).isf(0.05)), "max", "")
+    alphas = dict(zip(look_schedule(10, 40), look_alphas(look_schedule(10, 40), ALPHA),
+                      strict=True))
+    for j in range(60):
+        n = int(r.n_used[j])
+        row = criterion_row(x[j, :n], crit, s, ALPHA, alphas[n], True, bounds=False)
+        assert row["verdict"] == r.verdicts[j]
+
+
+def test_cell_decision_reads_the_head_uplift_of_the_settings_reference():
+    stats = _stream(np.random.default_rng(8), 90)
+    for st in stats:  # stored as run_statistics stores them: every reference
+        st[0].update(max_head_uplift_start_m=0.1, max_head_uplift_contact_wire_at_rest_m=0.3,
+                     max_head_uplift_contact_wire_mean_wind_m=0.1)
+    s = AssessmentSettings(stat_max_limit_N=450.0)
+    rows = cell_decision(stats, s, min_realisations=10, max_realisations=200).rows
+    uplift = next(r for r in rows if r["statistic"] == "max_head_uplift_m")
+    assert uplift["n_exceed"] == uplift["n"]  # 0.3 m > 0.2 m everywhere
+    s = AssessmentSettings(stat_max_limit_N=450.0, head_uplift_reference="start")
+    rows = cell_decision(stats, s, min_realisations=10, max_realisations=200).rows
+    assert next(r for r in rows if r["statistic"] == "max_head_uplift_m")["n_exceed"] == 0
