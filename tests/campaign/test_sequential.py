@@ -325,7 +325,9 @@ def test_status_dry_run_and_the_estimate_of_jobs_still_needed(files, tmp_path):
 
 
 # ---------------------------------------------------------------------------- with the real rule
-REAL_RULE = '[assessment]\nverdict_method = "parametric"\nhead_uplift_reference = "start"\n'
+REAL_RULE = ('[assessment.parametric_families]\nmax_lateral_deviation_m = "normal"\n'
+             'max_head_uplift_m = "normal"\n\n'
+             '[assessment]\nverdict_method = "parametric"\nhead_uplift_reference = "start"\n')
 
 
 def test_report_of_a_sequential_campaign_is_byte_identical_on_every_backend_and_after_kill(
