@@ -5,6 +5,7 @@ Layout of a store directory (full reference: ``docs/hdf5-layout.md``, section "C
     DIR/campaign.json      manifest: fingerprint, package version, executor, axes, resolved config
     DIR/campaign.toml      verbatim copy of the campaign file
     DIR/index.csv          one row per stored job (a cache: rebuilt from jobs/ whenever stale)
+    DIR/cells.csv          sequential campaigns: each cell's last decision (a cache, for status)
     DIR/run.lock           flock(2) lock held by the one `pantowind run` writing the store
     DIR/jobs/<job_id>.h5   one record per finished job (done or failed)
     DIR/jobs/corrupt/      damaged records found on a resume, moved aside (their jobs are rerun)
