@@ -13,7 +13,16 @@ File reference, running, resuming and scale-out: ``docs/campaigns.md``.
 from ._executor import DynamicsExecutor, JobExecutor
 from ._jobs import Job, campaign_variants, expand_jobs, job_id, job_seed
 from ._runner import PlannedJob, RunSummary, plan, run_campaign
-from ._schema import DEFAULT_VARIANT, VARIANT_TABLES, Campaign, Variant, WindAxes, load_campaign
+from ._schema import (
+    DEFAULT_VARIANT,
+    VARIANT_TABLES,
+    Campaign,
+    StoppingSettings,
+    Variant,
+    WindAxes,
+    load_campaign,
+)
+from ._sequential import PlanRange, plan_range
 from ._store import JobOutcome, Store, open_store
 
 __all__ = [
@@ -24,8 +33,10 @@ __all__ = [
     "Job",
     "JobExecutor",
     "JobOutcome",
+    "PlanRange",
     "PlannedJob",
     "RunSummary",
+    "StoppingSettings",
     "Store",
     "Variant",
     "WindAxes",
@@ -36,5 +47,6 @@ __all__ = [
     "load_campaign",
     "open_store",
     "plan",
+    "plan_range",
     "run_campaign",
 ]

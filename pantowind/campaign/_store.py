@@ -5,6 +5,7 @@ Layout of a store directory (full reference: ``docs/hdf5-layout.md``, section "C
     DIR/campaign.json      manifest: fingerprint, package version, executor, axes, resolved config
     DIR/campaign.toml      verbatim copy of the campaign file
     DIR/index.csv          one row per stored job (a cache: rebuilt from jobs/ whenever stale)
+    DIR/cells.csv          sequential campaigns: each cell's last decision (a cache, for status)
     DIR/run.lock           flock(2) lock held by the one `pantowind run` writing the store
     DIR/jobs/<job_id>.h5   one record per finished job (done or failed)
     DIR/jobs/corrupt/      damaged records found on a resume, moved aside (their jobs are rerun)
@@ -40,7 +41,7 @@ if TYPE_CHECKING:  # pantowind.dynamics imports numba (a second): only when a ru
 from ..errors import ConfigError, Problem
 from ._canonical import canonical
 from ._jobs import Job, campaign_variants, expand_axes
-from ._schema import DEFAULT_VARIANT, Campaign, WindAxes, load_campaign
+from ._schema import DEFAULT_VARIANT, Campaign, StoppingSettings, WindAxes, load_campaign
 
 STORE_FORMAT = "pantowind-campaign-store"
 JOB_FORMAT = "pantowind-campaign-job"
@@ -179,6 +180,16 @@ def _read_statistics(group: Any) -> list[dict[str, Any]]:
             v = data[p]
             out[p][k] = v.decode() if isinstance(v, bytes) else v.item()
     return out
+
+
+def read_record_statistics(path: Path) -> list[dict[str, Any]]:
+    """The per-pantograph statistics of the done job record at ``path`` (KeyError if not done)."""
+    import h5py
+
+    with h5py.File(path, "r") as fh:
+        if "statistics" not in fh:
+            raise KeyError(f"job {path.stem} is {_attr(fh.attrs['status'])}, no statistics")
+        return _read_statistics(fh["statistics"])
 
 
 # ---------------------------------------------------------------------------- job records
@@ -465,6 +476,7 @@ def write_manifest(store_dir: Path, campaign: Campaign, previous: dict[str, Any]
         "executor": campaign.executor_spec,
         "campaign_file": str(campaign.path.resolve()),
         "axes": _axes_dict(campaign.axes),
+        "stopping": canonical(campaign.stopping),
         "variants": [list(v) for v in campaign_variants(campaign)],
         "resolved": canonical(campaign.fingerprint_content()),
         "created_utc": (previous or {}).get("created_utc", now),
@@ -840,12 +852,62 @@ class Store:
 
     def load_statistics(self, job_id: str) -> list[dict[str, Any]]:
         """The per-pantograph statistics of a done job (KeyError if not done)."""
-        import h5py
+        return read_record_statistics(self.record_path(job_id))
 
-        with h5py.File(self.record_path(job_id), "r") as fh:
-            if "statistics" not in fh:
-                raise KeyError(f"job {job_id} is {_attr(fh.attrs['status'])}, no statistics")
-            return _read_statistics(fh["statistics"])
+    @property
+    def stopping(self) -> StoppingSettings:
+        """The ``[stopping]`` settings of the campaign as last run on this store."""
+        d = self.manifest.get("stopping") or {}
+        return StoppingSettings(str(d.get("rule", "none")), int(d.get("min_realisations", 10)))
+
+    def cell_rows(self) -> list[dict[str, Any]]:
+        """One dict per (U, I, variant) of a sequential campaign (campaign order), as its last run
+        decided it (``cells.csv``, written with the index): ``done, failed, maximum``
+        [realisations], ``prefix`` (realisations 0..prefix-1 done), ``n_used`` (realisations the
+        verdict uses; records beyond it are kept, unused), ``stop_reason`` ("decided", "maximum
+        reached", "failed realisation" or "running"). The counts are the records' own (current
+        even while a run writes); a cell no run has decided on yet is "running" with n_used 0.
+        Reads the index only (no record, no pandas)."""
+        from ._sequential import RUNNING, cell_of, read_cells
+
+        decided = read_cells(self.path)
+        rows = scan_records(self.path)
+        out: dict[tuple[float, float, str], dict[str, Any]] = {}
+        for job in self.expected_jobs():
+            key = cell_of(job)
+            if key not in out:
+                last = decided.get(key, {})
+                out[key] = {"wind_speed_mps": key[0], "turbulence_intensity": key[1],
+                            "variant": key[2], "done": 0, "failed": 0, "maximum": 0,
+                            "prefix": int(last.get("prefix", 0)),
+                            "n_used": int(last.get("n_used", 0)),
+                            "stop_reason": last.get("stop_reason", RUNNING)}
+            cell = out[key]
+            cell["maximum"] += 1
+            status = rows.get(job.job_id, {}).get("status")
+            if status in ("done", "failed"):
+                cell[status] += 1
+        return list(out.values())
+
+    def cells(self) -> Any:
+        """:meth:`cell_rows` as a pandas DataFrame (columns ``_sequential.CELL_COLUMNS``)."""
+        import pandas as pd
+
+        from ._sequential import CELL_COLUMNS
+
+        return pd.DataFrame(self.cell_rows(), columns=CELL_COLUMNS)
+
+    def failed_jobs(self) -> list[dict[str, Any]]:
+        """The failed jobs in campaign order: ``job_id, wind_speed_mps, turbulence_intensity,
+        variant, realisation, error`` (the index only, no pandas)."""
+        rows = scan_records(self.path)
+        return [
+            {"job_id": j.job_id, "wind_speed_mps": j.wind_speed_mps,
+             "turbulence_intensity": j.turbulence_intensity, "variant": j.variant,
+             "realisation": j.realisation, "error": rows[j.job_id].get("error") or ""}
+            for j in self.expected_jobs()
+            if rows.get(j.job_id, {}).get("status") == "failed"
+        ]
 
 
 def open_store(store_dir: str | Path) -> Store:

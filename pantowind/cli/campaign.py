@@ -95,6 +95,8 @@ def run_command(
         shown = ("done", "failed", "reuse", "pending") if reuse else ("done", "failed", "pending")
         counts = {s: sum(p.status == s for p in planned) for s in shown}
         click.echo(", ".join(f"{v} {k}" for k, v in counts.items()))
+        if campaign.stopping.sequential:
+            _echo_plan_range(campaign, planned, out)
         return
     try:
         summary = run_campaign(
@@ -124,16 +126,67 @@ def run_command(
         click.echo(f"damaged record of job {job_id} moved aside and rerun: {why}", err=True)
     for job_id, error in summary.failures:
         click.echo(f"job {job_id} failed: {error.splitlines()[0] if error else ''}", err=True)
+    if summary.cells is not None:
+        _echo_cells_summary(summary.cells)
     click.echo(
         f"{campaign.name}: {summary.done}/{summary.total} done, {summary.failed} failed, "
         f"{summary.pending} pending; ran {summary.ran} job(s) in {summary.wall_s:.1f} s"
         + (f", reused {summary.reused} from --reuse" if summary.reused else "") + "; "
         f"store {out}"
     )
-    if summary.failed:
+    if summary.failed or summary.exit_code:
         click.echo("failed jobs are kept with their error; `--retry-failed` reruns them",
                    err=True)
     sys.exit(summary.exit_code)
+
+
+def _echo_plan_range(campaign, planned, out: Path) -> None:
+    from ..campaign import plan_range
+
+    status = {p.job.job_id: p.status for p in planned}
+    r = plan_range(campaign, [p.job for p in planned], status, out if out.is_dir() else None)
+    stop = campaign.stopping
+    click.echo(
+        f"sequential (stopping rule {stop.rule!r}, min_realisations {stop.min_realisations}, "
+        f"maximum {campaign.axes.realisations} per cell): {r.open_cells} of {r.cells} cells open; "
+        f"minimum plan {len(r.minimum)} jobs (every open cell decided at its next look), "
+        f"maximum plan {len(r.maximum)} jobs (every open cell to its maximum)")
+
+
+def _echo_cells_summary(cells: list[dict]) -> None:
+    reasons: dict[str, int] = {}
+    for c in cells:
+        reasons[c["stop_reason"]] = reasons.get(c["stop_reason"], 0) + 1
+    click.echo("cells: " + ", ".join(f"{n} {why}" for why, n in reasons.items())
+               + f"; the verdicts use {sum(c['n_used'] for c in cells)} realisations")
+
+
+def _cell_state(row: dict) -> str:
+    """``decided at n``, ``maximum reached``, ``running`` or ``failed realisation at r``."""
+    if row["stop_reason"] == "decided":
+        return f"decided at {row['n_used']}"
+    if row["stop_reason"] == "failed realisation":
+        return f"failed realisation at {row['prefix']}"
+    return str(row["stop_reason"])
+
+
+def _echo_sequential_status(store, many: bool, width: int) -> None:
+    cells = store.cell_rows()
+    vhead = f"  {'variant':{width}}" if many else ""
+    click.echo(f"{'U_mps':>7}  {'I':>6}{vhead}  {'done/max':>9}  {'failed':>6}  {'used':>4}  state")
+    for row in cells:
+        vcol = f"  {row['variant']:{width}}" if many else ""
+        count = f"{row['done']}/{row['maximum']}"
+        click.echo(
+            f"{_fmt(row['wind_speed_mps']):>7}  {_pct(row['turbulence_intensity']):>6}{vcol}"
+            f"  {count:>9}  {row['failed']:>6}  {row['n_used']:>4}  "
+            f"{_cell_state(row)}")
+    total = f"{sum(c['done'] for c in cells)}/{sum(c['maximum'] for c in cells)}"
+    stopped = sum(c["stop_reason"] != "running" for c in cells)
+    vpad = f"  {'':{width}}" if many else ""
+    click.echo(
+        f"{'all':>7}  {'':>6}{vpad}  {total:>9}  {sum(c['failed'] for c in cells):>6}"
+        f"  {sum(c['n_used'] for c in cells):>4}  {stopped} of {len(cells)} cells stopped")
 
 
 @click.command("status")
@@ -144,7 +197,6 @@ def status_command(store_dir: Path) -> None:
     from ..campaign import open_store
 
     store = open_store(store_dir)
-    table = store.status_rows()  # plain rows: status loads no pandas
     many = len(store.variant_names) > 1
     click.echo(f"campaign {store.name}  fingerprint {store.fingerprint[:16]}  "
                f"pantowind {store.package_version}")
@@ -152,6 +204,15 @@ def status_command(store_dir: Path) -> None:
         click.echo(f"variants: {', '.join(store.variant_names)}")
     width = max(len("variant"), *(len(v) for v in store.variant_names))
     vhead = f"  {'variant':{width}}" if many else ""
+    if store.stopping.sequential:
+        stop = store.stopping
+        click.echo(f"sequential: stopping rule {stop.rule!r}, min_realisations "
+                   f"{stop.min_realisations}, maximum {store.axes.realisations} per cell "
+                   "(decisions as of the run's last index write)")
+        _echo_sequential_status(store, many, width)
+        _echo_failed(store, many)
+        return
+    table = store.status_rows()  # plain rows: status loads no pandas
     click.echo(f"{'U_mps':>7}  {'I':>6}{vhead}  {'done':>5}  {'failed':>6}  {'pending':>7}  "
                f"{'total':>5}")
     for row in (SimpleNamespace(**r) for r in table):
@@ -166,11 +227,16 @@ def status_command(store_dir: Path) -> None:
         f"{'all':>7}  {'':>6}{vpad}  {total['done']:>5}  {total['failed']:>6}"
         f"  {total['missing']:>7}  {total['total']:>5}"
     )
-    failed = [SimpleNamespace(**r) for r in store.job_rows() if r["status"] == "failed"]
+    _echo_failed(store, many)
+
+
+def _echo_failed(store, many: bool) -> None:
+    failed = store.failed_jobs()
     for row in failed[:20]:
-        vtext = f" variant={row.variant}" if many else ""
-        click.echo(f"failed {row.job_id} U={_fmt(row.wind_speed_mps)} "
-                   f"I={_pct(row.turbulence_intensity)}{vtext} r={row.realisation}: {row.error}")
+        vtext = f" variant={row['variant']}" if many else ""
+        click.echo(f"failed {row['job_id']} U={_fmt(row['wind_speed_mps'])} "
+                   f"I={_pct(row['turbulence_intensity'])}{vtext} r={row['realisation']}: "
+                   f"{row['error']}")
     if len(failed) > 20:
         click.echo(f"... and {len(failed) - 20} more failed jobs")
 

@@ -43,6 +43,18 @@ class ToyConfig:
     crash_speeds: tuple[float, ...] = ()
     crash_after_s: float | None = None  # how long a crashing job sleeps (default: sleep_s)
     ignore_sigterm: bool = False
+    decision_t: float = 40.0
+    assessment_settings: object = None  # AssessmentSettings for AssessedToyExecutor
+
+
+@dataclass(frozen=True)
+class ToyDecision:
+    n_used: int
+    stop_reason: str
+
+    @property
+    def decided(self) -> bool:
+        return self.stop_reason != "running"
 
 
 #: Directory in which every job touches ``<seed>.<pid>`` when it starts (tests only).
@@ -74,6 +86,7 @@ class ToyExecutor:
         sim = root.table("simulation")
         record = root.table("record", required=False)
         assessment = root.table("assessment", required=False)
+        settings = self.read_assessment(assessment)
         zeta = model.number("damping_ratio", default=0.05, positive=True, exclusive_maximum=1.0)
         dt = sim.number("time_step", default=0.002, positive=True)
         interval = record.number("interval", default=0.01, positive=True)
@@ -95,13 +108,19 @@ class ToyExecutor:
             diverge_speeds=tuple(sim.number_list("diverge_speeds", default=[])),
             nan_speeds=tuple(sim.number_list("nan_speeds", default=[])),
             stat_max_N=assessment.number("stat_max_N", default=350.0, positive=True),
+            decision_t=assessment.number("decision_t", default=40.0, positive=True),
             mutate_prepared=sim.boolean("mutate_prepared", default=False),
             prepare_fails=sim.boolean("prepare_fails", default=False),
             statistics_fail_speeds=tuple(assessment.number_list("fail_speeds", default=[])),
             crash_speeds=tuple(sim.number_list("crash_speeds", default=[])),
             crash_after_s=sim.number("crash_after_s", default=None, nonnegative=True),
             ignore_sigterm=sim.boolean("ignore_sigterm", default=False),
+            assessment_settings=settings,
         )
+
+    def read_assessment(self, assessment: TableReader):
+        """The real assessment settings from ``[assessment]`` (none for the plain toy)."""
+        return None
 
     def describe(self, config: ToyConfig) -> ToyConfig:
         return config
@@ -180,6 +199,28 @@ class ToyExecutor:
                    "pantographs": ["toy"]},
         )
 
+    def look_schedule(self, min_realisations: int, max_realisations: int) -> tuple[int, ...]:
+        """Every second realisation from the minimum, and the maximum."""
+        looks = list(range(min_realisations, max_realisations + 1, 2))
+        return tuple(looks if looks[-1] == max_realisations else [*looks, max_realisations])
+
+    def decision(self, config: ToyConfig, job_statistics: list[list[dict]], *,
+                 min_realisations: int, max_realisations: int) -> ToyDecision:
+        """A toy stopping rule on the prefix: decided at the first look n at which the mean
+        stat. max of realisations 0..n-1 is more than ``decision_t`` standard errors from the
+        limit (a stand-in for the assessment's rule: it depends on the prefix only)."""
+        n_done = len(job_statistics)
+        for n in self.look_schedule(min_realisations, max_realisations):
+            if n > n_done:
+                break
+            x = np.array([s[0]["stat_max_N"] for s in job_statistics[:n]])
+            se = x.std(ddof=1) / np.sqrt(n) if n > 1 else np.inf
+            if abs(x.mean() - config.stat_max_N) > config.decision_t * se:
+                return ToyDecision(n, "decided")
+        if n_done >= max_realisations:
+            return ToyDecision(max_realisations, "maximum reached")
+        return ToyDecision(n_done, "running")
+
     def statistics(self, config: ToyConfig, result: RunResult) -> list[dict]:
         if result.attrs["mean_wind_speed"] in config.statistics_fail_speeds:
             raise ValueError("toy statistics: empty evaluation window")
@@ -199,3 +240,33 @@ class ToyExecutor:
                 "n_samples": int(f.size),
             })
         return out
+
+
+class AssessedToyExecutor(ToyExecutor):
+    """The toy under the real assessment: ``[assessment]`` also holds the assessment's keys
+    (``pantowind.assessment.read_assessment_settings``), the statistics are
+    ``pantowind.assessment.run_statistics`` of the toy's run, and the stopping decision and looks
+    are ``pantowind.assessment``'s
+    (``cell_decision``, ``look_schedule``), so that ``pantowind report`` works on its stores."""
+
+    def read_assessment(self, assessment: TableReader):
+        from pantowind.assessment import read_assessment_settings
+
+        return read_assessment_settings(assessment)
+
+    def statistics(self, config: ToyConfig, result: RunResult) -> list[dict]:
+        from pantowind.assessment import run_statistics
+
+        return run_statistics(result, config.assessment_settings)
+
+    def look_schedule(self, min_realisations: int, max_realisations: int) -> tuple[int, ...]:
+        from pantowind.assessment import look_schedule
+
+        return look_schedule(min_realisations, max_realisations)
+
+    def decision(self, config: ToyConfig, job_statistics: list[list[dict]], *,
+                 min_realisations: int, max_realisations: int):
+        from pantowind.assessment import cell_decision
+
+        return cell_decision(job_statistics, config.assessment_settings,
+                             min_realisations=min_realisations, max_realisations=max_realisations)
