@@ -182,13 +182,23 @@ class DynamicsExecutor:
         )
 
     def statistics(self, config: DynamicsConfig, result: RunResult) -> list[dict[str, Any]]:
+        """Raises (the runner then fails the job, keeping its histories) if the assessment
+        package has no ``run_statistics`` or it does not give one dict per pantograph."""
         from .. import assessment
 
-        if not hasattr(assessment, "run_statistics"):
-            return []
+        run_statistics = getattr(assessment, "run_statistics", None)
+        if run_statistics is None:
+            raise RuntimeError("pantowind.assessment.run_statistics is not available: the job's "
+                               "statistics cannot be computed")
         if config.assessment_settings is None:
-            return assessment.run_statistics(result)
-        return assessment.run_statistics(result, config.assessment_settings)
+            stats = run_statistics(result)
+        else:
+            stats = run_statistics(result, config.assessment_settings)
+        stats = list(stats)
+        if len(stats) != result.n_pantographs or not all(isinstance(s, dict) for s in stats):
+            raise RuntimeError(f"run_statistics gave {len(stats)} entries for "
+                               f"{result.n_pantographs} pantograph(s)")
+        return stats
 
 
 def _assessment_form(settings: Any) -> Any:
