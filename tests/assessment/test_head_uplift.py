@@ -2,42 +2,57 @@
 head's height above it is the penalty penetration F_c / k_c) and a taut string lifted by a slowly
 moving constant force, with and without a mean wind that lifts the wire (string theory:
 w(x) = F x (L - x) / (T L) under a point force F, q x (L - x) / (2 T) under a load q per length).
-The runs go through what ``pantowind.dynamics.run`` does: the static contact state, the recorded
-reference profiles (``head_uplift_references``) and ``simulate``."""
+The runs go through ``pantowind.dynamics.prepare`` and ``pantowind.dynamics.run`` themselves (the
+static contact states, the mean-wind static state, the recorded reference profiles and
+``simulate``), with the catenary builders that ``prepare`` calls replaced by the test's model."""
 
 from __future__ import annotations
 
-import types
+from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
-from pantowind.aerodynamics import AerodynamicSettings, WindLoads, mean_wind_static_state
+from pantowind import catenary, dynamics
+from pantowind.aerodynamics import AerodynamicSettings
 from pantowind.assessment import AssessmentSettings, head_uplift, run_statistics
 from pantowind.catenary import single_wire_model
-from pantowind.dynamics import SimulationSettings, load_pantograph, simulate, static_contact_state
-from pantowind.dynamics.case import REFERENCE_PROFILE_SPACING, head_uplift_references
+from pantowind.dynamics import SimulationSettings, load_pantograph
+from pantowind.dynamics.case import REFERENCE_PROFILE_SPACING, Case
 
 from ..dynamics._models import rigid_wavy_wire
 
 KC = 50e3
 
 
-def _run(state_rest, state_mean, p, speed, s, loads=None, f_extra=None):
-    x0 = np.array([s.start_x])
-    forces = np.array([p.static_uplift])
-    initial = static_contact_state(state_mean.model, state_mean.q, x0, forces, KC,
-                                   f_extra=f_extra, tolerance=1e-6)
-    attrs = head_uplift_references(state_rest, state_mean, initial)
-    return simulate(state_mean, [p], speed, s, loads=loads, initial=initial, attrs=attrs)
+@dataclass
+class _State:
+    """A static state of a test model (what ``find_static_state`` returns: ``model``, ``q``)."""
+
+    model: Any
+    q: np.ndarray
 
 
-def test_rigid_wire_every_reference():
+def _run(monkeypatch, state, p, speed, s, aero=None, mean_wind_speed=0.0):
+    """``dynamics.prepare`` + ``dynamics.run`` of a one-pantograph case on ``state`` (the catenary
+    design loader, mesher and shape finder that ``prepare`` calls give the test's model)."""
+    state = _State(state.model, state.q)
+    monkeypatch.setattr(catenary, "load_design", lambda name: name)
+    monkeypatch.setattr(catenary, "build_model", lambda design, element_length=None: state.model)
+    monkeypatch.setattr(catenary, "find_static_state", lambda model: state)
+    case = Case(catenary="test-wire", pantographs=[p], train_speed_kmh=3.6 * speed, simulation=s,
+                aerodynamics=aero if aero is not None else AerodynamicSettings())
+    prepared = dynamics.prepare(case)
+    return dynamics.run(prepared, mean_wind_speed=mean_wind_speed)
+
+
+def test_rigid_wire_every_reference(monkeypatch):
     a, wavelength, height = 0.004, 40.0, 5.3
     state, profile = rigid_wavy_wire(amplitude=a, wavelength=wavelength, height=height)
     p = load_pantograph("dsa380")
     s = SimulationSettings(time_step=5e-4, start_x=2.0, end_x=38.0, contact_stiffness=KC,
                            evaluation_window=(5.0, 35.0))
-    r = _run(state, state, p, 20.0, s)
+    r = _run(monkeypatch, state, p, 20.0, s)
     x, fc = r.pantograph_x[0], r.contact_force[0]
     assert r.head_z[0, 0] == 0.0 and (fc > 0).all()
     # linear interpolation of the 1 m reference samples errs by <= a k^2 h^2 / 8
@@ -61,7 +76,7 @@ def test_rigid_wire_every_reference():
 def _string(length=60.0, tension=20e3):
     m = single_wire_model(length, tension, 1.08, EA=1.4e7, EI=1.0, diameter=0.012,
                           n_elements=120, gravity=False, height=5.3)
-    return types.SimpleNamespace(model=m, q=m.q_initial.copy()), length, tension
+    return _State(m, m.q_initial.copy()), length, tension
 
 
 def _quasi_static_check(r, length, tension, f0, extra=None):
@@ -76,7 +91,7 @@ def _quasi_static_check(r, length, tension, f0, extra=None):
     return x, mid, expected, 0.03 * peak
 
 
-def test_taut_string_at_rest_and_under_a_lifting_mean_wind(tmp_path):
+def test_taut_string_at_rest_and_under_a_lifting_mean_wind(tmp_path, monkeypatch):
     state, length, tension = _string()
     p = load_pantograph("dsa380")
     f0 = p.static_uplift
@@ -85,7 +100,7 @@ def test_taut_string_at_rest_and_under_a_lifting_mean_wind(tmp_path):
     speed = 5.0  # m/s, 4 % of the wave speed sqrt(T / rho) = 136 m/s
 
     # no wind: at rest and mean wind coincide; the string's deflection under the head
-    r = _run(state, state, p, speed, s)
+    r = _run(monkeypatch, state, p, speed, s)
     x, mid, expected, tol = _quasi_static_check(r, length, tension, f0)
     for ref in ("contact_wire_at_rest", "contact_wire_mean_wind"):
         assert np.max(np.abs(head_uplift(r, 0, ref)[mid] - expected[mid])) < tol, ref
@@ -100,12 +115,7 @@ def test_taut_string_at_rest_and_under_a_lifting_mean_wind(tmp_path):
     aero = AerodynamicSettings(contact_wire_coefficients=str(coeffs), droppers=False)
     U = 25.0
     q_lift = 0.5 * aero.air_density * U**2 * 0.012 * 0.6
-    q_u = mean_wind_static_state(state.model, state.q, U, aero)
-    state_u = types.SimpleNamespace(model=state.model, q=q_u)
-    loads = WindLoads(state.model, None, U, aero)
-    f_wind = np.zeros(state.model.n_dof)
-    loads.add_force(0.0, q_u, np.zeros(state.model.n_dof), f_wind)
-    r = _run(state, state_u, p, speed, s, loads=loads, f_extra=f_wind)
+    r = _run(monkeypatch, state, p, speed, s, aero=aero, mean_wind_speed=U)
     x, mid, expected, tol = _quasi_static_check(r, length, tension, f0)
     lift = q_lift * x * (length - x) / (2 * tension)
     assert lift[mid].min() > 5 * tol  # the two references differ by far more than the tolerance
