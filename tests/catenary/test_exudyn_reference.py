@@ -1,13 +1,19 @@
 """The single tensioned wire against Exudyn's ObjectANCFCable (an independent implementation of
 the same gradient-deficient ANCF cable with |r'| - 1 axial strain). Skipped without exudyn
-(``pip install exudyn``; the ``reference`` extra)."""
+(``pip install exudyn``; the ``reference`` extra). In CI (``CI=true``, where ``.ci/run``
+installs the extra) a missing exudyn fails the module instead."""
+
+import os
 
 import numpy as np
 import pytest
 
 from pantowind.catenary import natural_frequencies, single_wire_model, solve_static
 
-exu = pytest.importorskip("exudyn", reason="exudyn not installed (optional reference code)")
+if os.environ.get("CI") == "true":
+    import exudyn as exu
+else:
+    exu = pytest.importorskip("exudyn", reason="exudyn not installed (optional reference code)")
 pytestmark = pytest.mark.reference
 
 L, MPL, EA, EI, N_EL, G = 55.0, 1.35, 1.8e7, 195.0, 40, 9.81
