@@ -93,11 +93,34 @@ def test_exceedance_on_ensemble_at_exact_quantiles_of_a_normal():
     assert exceedance(np.array([350.0, 351.0]), crit["stat_max_N"])["n_exceed"] == 1
 
 
+def exact_coverage(interval, n: int, p: float) -> float:
+    """sum_k Binomial(k; n, p) [p in interval(k, n)]: the exact coverage at p."""
+    return sum(sps.binom.pmf(k, n, p) for k in range(n + 1)
+               if interval(k, n)[0] <= p <= interval(k, n)[1])
+
+
+def coverage_problems(interval, n: int, conservative: bool, nominal: float = 0.95) -> list[str]:
+    """What is wrong with the coverage of a nominal-``nominal`` interval for n trials, over
+    p = 0.05 .. 0.95: its mean coverage more than 0.01 below nominal (Brown, Cai & DasGupta 2001,
+    Statistical Science 16:101-133, Fig. 5: the Wilson interval's mean coverage sits at the
+    nominal level) or, for an interval that claims to be conservative (Clopper-Pearson), a
+    coverage below nominal at any p (it holds for every p by construction)."""
+    grid = np.linspace(0.05, 0.95, 91)
+    cov = np.array([exact_coverage(interval, n, p) for p in grid])
+    problems = []
+    if cov.mean() < nominal - 0.01:
+        problems.append(f"mean coverage {cov.mean():.4f} < {nominal - 0.01}")
+    if conservative and cov.min() < nominal - 1e-12:
+        problems.append(f"coverage {cov.min():.4f} < {nominal} at p = {grid[cov.argmin()]:.3f}")
+    return problems
+
+
 @pytest.mark.parametrize("method", ["wilson", "clopper-pearson"])
 def test_interval_coverage_on_random_ensembles_matches_exact_coverage(method):
-    """2000 campaigns of 40 realisations of a N(300, 40) statistical maximum: the share of
-    campaigns whose interval covers the true P(> 350 N) equals the exact binomial coverage
-    sum_k pmf(k) [p in CI(k)] within Monte Carlo error (3 sigma)."""
+    """2000 campaigns of 40 realisations of a N(300, 40) statistical maximum: the number of
+    violations is Binomial(40, P(> 350 N)) (the share of campaigns whose interval covers the true
+    P equals the exact binomial coverage sum_k pmf(k) [p in CI(k)] within Monte Carlo error, 3
+    sigma), and that exact coverage is near nominal, there and over p = 0.05 .. 0.95."""
     crit = criteria(AssessmentSettings())[0]
     p_true, n, n_campaigns = sps.norm.sf(1.25), 40, 2000
     rng = np.random.default_rng(20261212)
@@ -106,14 +129,32 @@ def test_interval_coverage_on_random_ensembles_matches_exact_coverage(method):
     interval = wilson_interval if method == "wilson" else clopper_pearson_interval
     ci = {kk: interval(kk, n) for kk in range(n + 1)}
     mc = np.mean([ci[kk][0] <= p_true <= ci[kk][1] for kk in k])
-    exact = sum(
-        sps.binom.pmf(kk, n, p_true) for kk in range(n + 1) if ci[kk][0] <= p_true <= ci[kk][1]
-    )
+    exact = exact_coverage(interval, n, p_true)
     assert 0.92 < exact < 0.99  # near the nominal 95 % (Clopper-Pearson is conservative)
     assert abs(mc - exact) < 3 * np.sqrt(exact * (1 - exact) / n_campaigns)
+    assert coverage_problems(interval, n, conservative=method == "clopper-pearson") == []
     # and exceedance() gives these very intervals for one of the campaigns
     e = exceedance(values[0], crit, method=method)
     assert (e["n_exceed"], e["ci_low"], e["ci_high"]) == (k[0], *ci[k[0]])
+
+
+def _wald(level: float, shift: float = 0.0):
+    z = sps.norm.ppf(0.5 + level / 2)
+
+    def interval(k: int, n: int) -> tuple[float, float]:
+        p = k / n
+        h = z * np.sqrt(p * (1 - p) / n)
+        return p - h + shift, p + h + shift
+
+    return interval
+
+
+@pytest.mark.parametrize("level,shift", [(0.90, 0.02), (0.90, -0.02), (0.90, 0.0), (0.95, 0.0)])
+def test_coverage_check_fails_for_wald_intervals(level, shift):
+    """The coverage check has power: a 90 % Wald interval, shifted or not, and even the 95 % Wald
+    interval (mean coverage about 0.925 at n = 40) are refused."""
+    assert coverage_problems(_wald(level, shift), 40, conservative=False) != []
+    assert coverage_problems(_wald(level, shift), 40, conservative=True) != []
 
 
 def test_density_integrates_to_one_and_matches_kde_formula():
