@@ -162,7 +162,9 @@ def test_covariance_check_has_power(tiny):
     """``covariance_problems`` refuses Davenport-target comparisons fed with separable coherence
     and with the matrices of the neighbouring frequency cell (k + 1 in place of k): whitened
     misfits about 92600 and 43400 against a refusal threshold of about 29400 (null mean 27650,
-    sd 290), where the entry-by-entry check alone sees |z| of about 1.1 and 0.2."""
+    sd 290). The neighbour's refusal comes from cell 1, where k + 1 doubles the frequency: at
+    cells 31, 32 and 60 the expected excess R ||L^-1 (G_k+1 - G_k) L^-H||^2 is 1-5 per component,
+    below what R = 200 realisations can resolve (a stale matrix at one batch edge alone passes)."""
     grid, kw = tiny
     nb = len(BINS)
     dav = dataclasses.replace(generate_settings(kw), coherence="davenport", method="direct")
