@@ -30,8 +30,9 @@ import numpy as np
 from scipy import optimize, special
 from scipy import stats as sps
 
+from ._settings import FAMILIES
+
 #: Families the parametric verdict can fit.
-FAMILIES = ("normal", "lognormal", "gumbel")
 #: Monte Carlo sample size for the Gumbel pivot and the probability-plot correlation null.
 GUMBEL_DRAWS = 100_000
 PPCC_DRAWS = 20_000

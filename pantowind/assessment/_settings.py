@@ -18,8 +18,9 @@ from dataclasses import dataclass
 from typing import Any
 
 from ..config import TableReader
-from ._parametric import FAMILIES
 
+#: The distribution families of the parametric verdict (``pantowind.assessment._parametric``).
+FAMILIES = ("normal", "lognormal", "gumbel")
 CONFIDENCE_METHODS = ("wilson", "clopper-pearson")
 #: Verdict methods (docs/report.md, "The verdict" and "The parametric verdict").
 VERDICT_METHODS = ("binomial", "parametric")
