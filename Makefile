@@ -4,14 +4,14 @@ VENV   ?= .venv
 BIN     = $(VENV)/bin
 JOBS   ?= 2
 
-.PHONY: install test lint bench reference smoke validate clean
+.PHONY: install test lint bench smoke validate clean
 
 $(BIN)/python:
 	$(PYTHON) -m venv $(VENV) || python3 -m venv $(VENV)
 	$(BIN)/python -m pip install --upgrade pip
 
 install: $(BIN)/python
-	$(BIN)/python -m pip install -e '.[test]'
+	$(BIN)/python -m pip install -e '.[test,reference]'
 
 test:
 	$(BIN)/python -m ruff check pantowind tests benchmarks
@@ -19,9 +19,6 @@ test:
 
 lint:
 	$(BIN)/python -m ruff check pantowind tests benchmarks
-
-reference: $(BIN)/python
-	$(BIN)/python -m pip install -e '.[test,reference]'
 
 bench:
 	$(BIN)/python benchmarks/run_all.py
