@@ -5,6 +5,7 @@ Public API::
     settings = read_aerodynamic_settings(reader)  # [aerodynamics] table (or AerodynamicSettings())
     loads = WindLoads(model, field, mean_speed, settings)  # hook: add_force, pantograph_wind
     state_u = mean_wind_static_state(model, static_state, mean_speed, settings)
+    lin = linearised_wire_loads(loads, state_u.q)  # aerodynamic damping, gust matrix (buffeting)
 
 Coefficients: :func:`load_section_coefficients` (contact wire C_D(beta), C_L(beta)),
 :func:`load_cylinder_drag` (round wires C_D(Re)); built-in sets in ``pantowind/data/aerodynamics``.
@@ -19,6 +20,7 @@ from ._coefficients import (
     load_cylinder_drag,
     load_section_coefficients,
 )
+from ._linear import LinearisedWireLoads, coefficient_slope, linearised_wire_loads
 from ._loads import (
     LAYER_CONTACT,
     LAYER_DROPPER,
@@ -38,11 +40,14 @@ __all__ = [
     "LAYER_DROPPER",
     "LAYER_MESSENGER",
     "LAYER_PANTOGRAPH",
+    "LinearisedWireLoads",
     "SectionCoefficients",
     "WindLoads",
     "WireElements",
     "builtin_coefficient_sets",
+    "coefficient_slope",
     "load_cylinder_drag",
+    "linearised_wire_loads",
     "load_section_coefficients",
     "mean_wind_static_state",
     "read_aerodynamic_settings",

@@ -50,9 +50,9 @@ def main() -> None:
 
 
 def _register() -> None:
-    from . import campaign, catenary, report, simulate, validate, wind
+    from . import buffeting, campaign, catenary, report, simulate, validate, wind
 
-    for module in (catenary, wind, simulate, campaign, report, validate):
+    for module in (catenary, wind, simulate, campaign, report, validate, buffeting):
         for command in module.COMMANDS:
             main.add_command(command)
 
