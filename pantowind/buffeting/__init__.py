@@ -21,7 +21,7 @@ from ._response import (
 )
 from ._settings import BuffetingSettings
 from ._system import ModalSystem, modal_system
-from ._timedomain import wire_response_time_domain
+from ._timedomain import batch_std, quasi_static_start, wire_response_time_domain
 
 __all__ = [
     "COLUMNS",
@@ -31,6 +31,7 @@ __all__ = [
     "ModalSystem",
     "StateSpace",
     "WireNodes",
+    "batch_std",
     "buffeting_response",
     "buffeting_table",
     "davenport_peak_factor",
@@ -39,6 +40,7 @@ __all__ = [
     "modal_system",
     "plot_table",
     "projected_load_spectra",
+    "quasi_static_start",
     "read_axes",
     "spectral_grid",
     "wire_response_time_domain",

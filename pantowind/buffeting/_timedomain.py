@@ -9,6 +9,8 @@ import types
 from typing import Any
 
 import numpy as np
+import scipy.sparse as sp
+import scipy.sparse.linalg as spla
 
 from ..aerodynamics import AerodynamicSettings, WindLoads
 from ..dynamics import SimulationSettings, StepView, simulate
@@ -32,13 +34,14 @@ def wire_response_time_domain(model: Any, q_mean: np.ndarray, mean_speed: float,
     field = generate_field(grid, mean_speed, intensity, seed,
                            dataclasses.replace(wind, duration=duration + 2 * time_step))
     loads = WindLoads(model, field, mean_speed, aerodynamics)
+    q_mean = np.asarray(q_mean, dtype=float)
+    q0 = quasi_static_start(model, q_mean, loads)
     sim = SimulationSettings(time_step=time_step, start_x=0.0, end_x=float(duration),
                              residual_tolerance=residual_tolerance)
     dofs = np.asarray(dofs, dtype=np.int64)
     n_t = int(np.ceil(duration / time_step - 1e-9)) + 1
     out = np.zeros((n_t, dofs.size))
     times = np.zeros(n_t)
-    q_mean = np.asarray(q_mean, dtype=float)
 
     def observe(view: StepView) -> None:
         if view.step < n_t:
@@ -46,5 +49,35 @@ def wire_response_time_domain(model: Any, q_mean: np.ndarray, mean_speed: float,
             out[view.step] = view.q[dofs] - q_mean[dofs]
 
     simulate(types.SimpleNamespace(model=model, q=q_mean), [], 1.0, sim, loads=loads,
-             initial=(q_mean.copy(), np.zeros(0)), observer=observe)
+             initial=(q0, np.zeros(0)), observer=observe)
     return times, out
+
+
+def quasi_static_start(model: Any, q_mean: np.ndarray, loads: WindLoads) -> np.ndarray:
+    """(n_dof,) ``q_mean + K_t^-1 (f(0) - f_mean)``: the linear static response to the gusts at
+    t = 0, so that a run starts near its stationary state (only the resonant part of the start-up
+    transient is left to decay)."""
+    free = np.asarray(model.free_dofs, dtype=np.int64)
+    f0 = loads.force(0.0, q_mean)
+    still = WindLoads(model, None, loads.mean_speed, loads.settings).force(0.0, q_mean)
+    k = sp.csc_matrix(model.tangent_stiffness(q_mean))[free][:, free]
+    q0 = q_mean.copy()
+    q0[free] += spla.spsolve(k, (f0 - still)[free])
+    return q0
+
+
+def batch_std(x: np.ndarray, n_batches: int) -> tuple[float, float]:
+    """Standard deviation of the records ``x`` (n_records, n_t) or (n_records, n_t, n_points),
+    pooled over the records and the points (each about its own mean), and its relative sampling
+    error: every record is cut into ``n_batches`` batches; the batch mean squares ``v`` (averaged
+    over the points) give ``sigma^2 = mean(v)`` and the error of sigma
+    ``0.5 std(v) / (sqrt(n) mean(v))`` (n batches in all; batches taken as independent, so make
+    them several correlation times long)."""
+    x = np.asarray(x, dtype=float)
+    if x.ndim == 2:
+        x = x[:, :, None]
+    x = x - x.mean(axis=1, keepdims=True)
+    n = x.shape[1] // n_batches
+    b = x[:, : n * n_batches].reshape(x.shape[0], n_batches, n, x.shape[2])
+    v = (b**2).mean(axis=(2, 3)).ravel()
+    return float(np.sqrt(v.mean())), float(0.5 * v.std(ddof=1) / (np.sqrt(v.size) * v.mean()))
