@@ -3,7 +3,7 @@ same wind, without pantographs (docs/validation.md, "Buffeting").
 
     OPENBLAS_NUM_THREADS=1 nice .venv/bin/python benchmarks/bench_buffeting_check.py \\
         [--spans 12] [--speeds 20 30] [--intensities 0.09 0.25] [--seeds 1 2 3] \\
-        [--duration 300] [--spin-up 10] [--time-step 0.01] [--batches 10] [--figure FILE]
+        [--duration 300] [--spin-up 10] [--time-step 0.005] [--batches 10] [--figure FILE]
 
 Model: the 12-span tuning copy of chengdu-chongqing (``--spans`` cuts it shorter). For each U the
 mean-wind static state and :func:`pantowind.buffeting.buffeting_response`; for each (U, I) and
@@ -17,7 +17,6 @@ RMS and the ratio, and the CPU time of both.
 from __future__ import annotations
 
 import argparse
-import dataclasses
 import time
 from pathlib import Path
 
@@ -25,21 +24,21 @@ import numpy as np
 
 from pantowind.aerodynamics import mean_wind_static_state
 from pantowind.buffeting import batch_std, buffeting_response, wire_response_time_domain
-from pantowind.catenary import build_model, find_static_state, load_design
+from pantowind.catenary import build_model, find_static_state, read_design
+from pantowind.config import TableReader, load_toml
 from pantowind.wind import WindSettings
 
 TUNING = Path(__file__).resolve().parent.parent / "pantowind/data/validation/tuning"
 
 
 def cut_model(path: str, spans: int):
-    """The first tension section of a design cut to ``spans`` spans (0: as it is), and its
-    no-wind static state."""
-    design = load_design(path)
+    """The design of ``path`` (one tension section) with ``spans`` spans (0: as it is), built,
+    and its no-wind static state."""
+    data = load_toml(path)
     if spans:
-        sec = design.sections[0]
-        design = dataclasses.replace(design, name=f"{design.name}-{spans}-spans", overlap=None,
-                                     sections=(dataclasses.replace(
-                                         sec, span_lengths=sec.span_lengths[:spans]),))
+        data["section"][0]["n_spans"] = int(spans)
+        data["section"][0].pop("span_lengths", None)
+    design = read_design(TableReader(data, file=str(path)), name_default=Path(path).stem)
     model = build_model(design)
     return model, find_static_state(model)
 
@@ -58,6 +57,7 @@ def check_points(model) -> dict[str, np.ndarray]:
 
 def run(args) -> list[dict]:
     model, state = cut_model(args.catenary, args.spans)
+    print(f"model: {np.unique(model.support_x).size + 1} spans, {model.n_dof} DOF", flush=True)
     wind = WindSettings()
     cw = model.contact_wires[0]
     pts = check_points(model)
@@ -93,8 +93,10 @@ def run(args) -> list[dict]:
                 idx = [node_of[int(y)] for y in cw.node_y_dofs[pts[name]]]
                 rms = fd.rms_lateral[idx] if c == "lateral" else fd.rms_vertical[idx]
                 fd_rms = float(i * np.sqrt(np.mean(rms**2)))
+                fd_rec = float(np.sqrt(np.mean([fd.record_rms(int(dd), i, args.duration) ** 2
+                                                for dd in d])))
                 rows.append({"U": u, "I": i, "point": name, "direction": c, "td": std,
-                             "err": err, "fd": fd_rms, "ratio": std / fd_rms,
+                             "err": err, "fd": fd_rms, "fd_rec": fd_rec, "ratio": std / fd_rec,
                              "cpu_td": cpu_td, "cpu_fd": cpu_fd})
                 if name == "mid-span" and c == "lateral":
                     spectra[(u, i)] = (recs[:, :, sl], fd, cw.node_y_dofs[pts[name]])
@@ -108,6 +110,7 @@ def _print_rows(rows, args) -> None:
     for r in rows:
         print(f"| {r['U']:g} | {100 * r['I']:g} % | {r['point']} | {r['direction']} | "
               f"{1000 * r['td']:.2f} +- {100 * r['err']:.1f} % | {1000 * r['fd']:.2f} | "
+              f"{1000 * r['fd_rec']:.2f} | "
               f"{r['ratio']:.3f} | {r['cpu_td']:.0f} / {r['cpu_fd']:.0f} |", flush=True)
 
 
@@ -146,13 +149,14 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, nargs="+", default=[1, 2, 3])
     ap.add_argument("--duration", type=float, default=300.0, help="s recorded per run")
     ap.add_argument("--spin-up", type=float, default=10.0, help="s discarded at the start")
-    ap.add_argument("--time-step", type=float, default=0.01)
+    ap.add_argument("--time-step", type=float, default=0.005)
     ap.add_argument("--batches", type=int, default=10, help="batches per run (sampling error)")
     ap.add_argument("--figure", default=None)
     args = ap.parse_args()
     print("| U [m/s] | I | point | direction | time domain std [mm] +- sampling error | "
-          "frequency domain [mm] | ratio | CPU s TD / FD |")
-    print("|---|---|---|---|---|---|---|---|")
+          "frequency domain RMS [mm] | frequency domain, record of the run's length [mm] | "
+          "ratio TD / FD (record) | CPU s TD / FD |")
+    print("|---|---|---|---|---|---|---|---|---|")
     run(args)
 
 

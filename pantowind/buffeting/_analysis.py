@@ -75,6 +75,7 @@ class BuffetingResponse:
     system: ModalSystem = field(repr=False)
     state_space: StateSpace = field(repr=False)
     spectra: list = field(repr=False, default_factory=list)
+    covariance: np.ndarray = field(repr=False, default_factory=lambda: np.zeros((0, 0)))
     grid: np.ndarray = field(repr=False, default_factory=lambda: np.zeros(0))
 
     def spectrum(self, dof: int, f: np.ndarray, intensity: float) -> np.ndarray:
@@ -82,6 +83,18 @@ class BuffetingResponse:
         row = _rows(self.system, np.array([dof]))[0]
         return intensity**2 * dof_spectrum(row, self.state_space, self.spectra, self.grid,
                                            np.asarray(f, dtype=float))
+
+    def record_rms(self, dof: int, intensity: float, record: float) -> float:
+        """Expected RMS [m] of the displacement of ``dof`` about its mean over a record of
+        ``record`` [s]: ``sqrt(sigma^2 - int S(f) sinc^2(pi f T) df)`` (the variance of the record's
+        mean removed; what a finite time-domain record estimates). The integral runs on a log grid
+        up to 40 / T (the weight is below 1e-4 beyond)."""
+        row = _rows(self.system, np.array([dof]))[0]
+        var = intensity**2 * float(dof_variances(row[None], self.state_space.p, self.covariance)[0])
+        f = np.geomspace(self.grid[0], min(self.grid[-1], 40.0 / record), 400)
+        s = intensity**2 * dof_spectrum(row, self.state_space, self.spectra, self.grid, f)
+        lost = np.trapezoid(s * np.sinc(f * record) ** 2, f)
+        return float(np.sqrt(max(var - lost, 0.0)))
 
     def peak_lateral(self, intensity: float, duration: float) -> np.ndarray:
         """(n,) expected largest ``|y|`` [m] of every node over ``duration`` [s] at intensity I:
@@ -165,4 +178,5 @@ def buffeting_response(model: Any, q_mean: np.ndarray, mean_speed: float, wind: 
     nu = rvy / (2 * np.pi * np.where(ry > 0, ry, 1.0))
     return BuffetingResponse(float(mean_speed), nodes, q[nodes.y_dof], q[nodes.z_dof], ry, rz, nu,
                              system.n_modes, cutoff, grid.size, err_modes, err_grid,
-                             time.process_time() - t0, system, ss, gs, grid)
+                             time.process_time() - t0, system, ss, spectra=gs, grid=grid,
+                             covariance=w)

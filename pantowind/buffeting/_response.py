@@ -140,16 +140,18 @@ def dof_variances(rows: np.ndarray, ss_rows: np.ndarray, w: np.ndarray) -> np.nd
     """(n,) variances of the DOFs ``rows @ x_modal`` (rows (n, N), ``ss_rows`` the p or pv of
     the state space): diag(Y W Y^H), Y = rows @ ss_rows."""
     y = rows @ ss_rows
-    return np.real(np.einsum("ik,kl,il->i", y, w, np.conj(y)))
+    return np.real(((y @ w) * np.conj(y)).sum(axis=1))
 
 
 def dof_spectrum(row: np.ndarray, ss: StateSpace, gs: list[np.ndarray], grid: np.ndarray,
                  f: np.ndarray) -> np.ndarray:
     """(n_f,) one-sided PSD [m^2/Hz] at frequencies ``f`` of the DOF ``row @ x_modal`` (I = 1),
-    ``G`` interpolated linearly from the spectral ``grid``."""
+    ``G`` interpolated linearly from the spectral ``grid`` (0 outside it: the field's band)."""
     y = row @ ss.p
-    out = np.empty(f.size)
+    out = np.zeros(f.size)
     for i, fi in enumerate(f):
+        if not grid[0] <= fi <= grid[-1]:
+            continue  # outside the field's band
         a = int(np.clip(np.searchsorted(grid, fi) - 1, 0, grid.size - 2))
         t = (fi - grid[a]) / (grid[a + 1] - grid[a])
         g = (1 - t) * gs[a] + t * gs[a + 1]
