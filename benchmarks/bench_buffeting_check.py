@@ -23,7 +23,12 @@ from pathlib import Path
 import numpy as np
 
 from pantowind.aerodynamics import mean_wind_static_state
-from pantowind.buffeting import batch_std, buffeting_response, wire_response_time_domain
+from pantowind.buffeting import (
+    BuffetingSettings,
+    batch_std,
+    buffeting_response,
+    wire_response_time_domain,
+)
 from pantowind.catenary import build_model, find_static_state, read_design
 from pantowind.config import TableReader, load_toml
 from pantowind.wind import WindSettings
@@ -66,7 +71,8 @@ def run(args) -> list[dict]:
     for u in args.speeds:
         q_u = mean_wind_static_state(model, state, u).q
         t0 = time.process_time()
-        fd = buffeting_response(model, q_u, u, wind, None, ray)
+        fd = buffeting_response(model, q_u, u, wind, None, ray,
+                                BuffetingSettings(sampled_field=args.sampled_field))
         cpu_fd = time.process_time() - t0
         print(f"U = {u:g} m/s: frequency domain {cpu_fd:.1f} CPU s, {fd.n_modes} modes up to "
               f"{fd.cutoff_hz:g} Hz (halving: {100 * fd.error_modes:.2f} %, grid "
@@ -98,8 +104,8 @@ def run(args) -> list[dict]:
                 rows.append({"U": u, "I": i, "point": name, "direction": c, "td": std,
                              "err": err, "fd": fd_rms, "fd_rec": fd_rec, "ratio": std / fd_rec,
                              "cpu_td": cpu_td, "cpu_fd": cpu_fd})
-                if name == "mid-span" and c == "lateral":
-                    spectra[(u, i)] = (recs[:, :, sl], fd, cw.node_y_dofs[pts[name]])
+                if name == "mid-span":
+                    spectra[(u, i, c)] = (recs[:, :, sl], fd, d)
             _print_rows(rows[-4:], args)
     if args.figure:
         _figure(spectra, args)
@@ -121,8 +127,10 @@ def _figure(spectra, args) -> None:
     import matplotlib.pyplot as plt
     from scipy.signal import welch
 
-    fig, axes = plt.subplots(1, len(spectra), figsize=(5 * len(spectra), 4), squeeze=False)
-    for ax, ((u, i), (x, fd, ydofs)) in zip(axes[0], spectra.items(), strict=True):
+    keys = sorted({k[:2] for k in spectra})
+    fig, axes = plt.subplots(2, len(keys), figsize=(4.5 * len(keys), 7), squeeze=False)
+    for (u, i, c), (x, fd, ydofs) in spectra.items():
+        ax = axes[0 if c == "lateral" else 1][keys.index((u, i))]
         f, p = welch(x, fs=1.0 / args.time_step, nperseg=min(4096, x.shape[1]), axis=1,
                      detrend="constant")
         p = p.mean(axis=(0, 2))
@@ -131,7 +139,7 @@ def _figure(spectra, args) -> None:
         s_fd = np.mean([fd.spectrum(int(d), fg, i) for d in ydofs], axis=0)
         ax.loglog(fg, p[keep], lw=0.8, label="time domain (Welch)")
         ax.loglog(fg, s_fd, lw=1.2, label="frequency domain")
-        ax.set_title(f"U = {u:g} m/s, I = {100 * i:g} %: mid-span, lateral")
+        ax.set_title(f"U = {u:g} m/s, I = {100 * i:g} %: mid-span, {c}", fontsize=9)
         ax.set_xlabel("f [Hz]")
         ax.set_ylabel("PSD [m^2/Hz]")
         ax.legend(fontsize=8)
@@ -152,6 +160,9 @@ def main() -> None:
     ap.add_argument("--time-step", type=float, default=0.005)
     ap.add_argument("--batches", type=int, default=10, help="batches per run (sampling error)")
     ap.add_argument("--figure", default=None)
+    ap.add_argument("--sampled-field", action=argparse.BooleanOptionalAction, default=True,
+                    help="frequency domain with the spectra of the sampled, linearly "
+                         "interpolated field (default) or the target spectra")
     args = ap.parse_args()
     print("| U [m/s] | I | point | direction | time domain std [mm] +- sampling error | "
           "frequency domain RMS [mm] | frequency domain, record of the run's length [mm] | "

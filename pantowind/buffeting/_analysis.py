@@ -147,8 +147,15 @@ def buffeting_response(model: Any, q_mean: np.ndarray, mean_speed: float, wind: 
     cw = nodes.kind == 0
     cutoff = s.mode_cutoff_hz or 2.0 * wind.max_frequency
     n_points = int(s.spectrum_points)
-    system = modal_system(model, q_mean, mean_speed, wind, aerodynamics, rayleigh, cutoff,
-                          s.max_modes)
+    step = wind.time_step if s.sampled_field else 0.0
+
+    def build(cut: float) -> ModalSystem:
+        sys_ = modal_system(model, q_mean, mean_speed, wind, aerodynamics, rayleigh, cut,
+                            s.max_modes)
+        sys_.sample_step = step
+        return sys_
+
+    system = build(cutoff)
     while True:
         grid = spectral_grid(system, n_points)
         ss = StateSpace.of(system)
@@ -167,8 +174,7 @@ def buffeting_response(model: Any, q_mean: np.ndarray, mean_speed: float, wind: 
         err_modes = _change((ry[cw], rz[cw]), (ry3, rz3))
         if err_modes > s.tolerance and system.n_modes < s.max_modes:
             cutoff *= 2.0
-            system = modal_system(model, q_mean, mean_speed, wind, aerodynamics, rayleigh,
-                                  cutoff, s.max_modes)
+            system = build(cutoff)
             continue
         if err_grid > s.tolerance and n_points < 8 * int(s.spectrum_points):
             n_points *= 2

@@ -5,7 +5,8 @@ Modal load cross-spectrum (N x N, real: the coherence is real)::
     S_F(f) = sum_c S_c(f) Q_c Coh_c(f) Q_c^T,   Q_c = Phi^T B_c   (c = u, v, w)
 
 with the wind package's target spectra ``S_c`` and coherence ``Coh_c`` of the grid points (the
-gusts the time-domain loads interpolate). Separable coherence on the line grid factorises as
+gusts the time-domain loads interpolate); for a field sampled every ``dt`` and interpolated
+linearly in time the spectra are ``S_c sinc^4(f dt)`` (``ModalSystem.sample_step``). Separable coherence on the line grid factorises as
 ``Coh = V (x) X``: ``X_ij = rho^|i - j|`` (``rho = exp(-f C_x dx / U)``) has the Cholesky factor
 of a first-order Markov chain, applied to ``Q`` by a two-term recursion along x, and the small
 layer factor ``V`` by an eigen-factor. Davenport coherence is formed densely.
@@ -50,7 +51,7 @@ def modal_load_spectrum(system: ModalSystem, f: float) -> np.ndarray:
         q = system.load[c]  # (N, n_layers, nx)
         if not np.any(q):
             continue
-        sc = float(target_spectrum(comp, f, u, 1.0, s))
+        sc = float(target_spectrum(comp, f, u, 1.0, s)) * np.sinc(f * system.sample_step) ** 4
         if s.coherence == "separable":
             r = _markov_factor(q, np.exp(-f * s.decay_along_track(comp) * grid.spacing / u))
             v = np.exp(-f * s.decay_vertical(comp) * np.abs(z[:, None] - z[None, :]) / u)

@@ -19,12 +19,17 @@ class BuffetingSettings:
         which the modal load cross-spectra are evaluated (linear in between) [-].
     max_modes : refuse a basis larger than this (memory: the state-space matrices are
         (2 n)^2 complex) [-].
+    sampled_field : false: the wind's target spectra (the physical wind); true: the spectra of
+        the time-domain field as the loads see it, sampled every ``time_step`` of the wind
+        settings and interpolated linearly in time (each spectrum times ``sinc^4(f dt)``), for
+        comparisons with time-domain runs.
     """
 
     mode_cutoff_hz: float | None = None
     tolerance: float = 0.01
     spectrum_points: int = 48
     max_modes: int = 3000
+    sampled_field: bool = False
 
     def __post_init__(self) -> None:
         if self.mode_cutoff_hz is not None and not self.mode_cutoff_hz > 0:

@@ -35,7 +35,8 @@ class ModalSystem:
     frequencies_hz (N,) undamped frequencies of (K_t, M); phi (n_free, N) mass-normalised modes;
     stiffness (N, N) ``Phi^T (K_t + K_a) Phi`` [1/s^2]; damping (N, N) ``Phi^T (C_R + C_a) Phi``
     [1/s]; load (3, N, n_layers, nx) ``Phi^T B`` per gust component (u, v, w) and grid point
-    [N s/m per unit modal mass].
+    [N s/m per unit modal mass]; sample_step [s]: the gust spectra are those of a field sampled
+    at this step and interpolated linearly in time (0: the target spectra themselves).
     """
 
     model: Any
@@ -49,6 +50,7 @@ class ModalSystem:
     stiffness: np.ndarray
     damping: np.ndarray
     load: np.ndarray
+    sample_step: float = 0.0
 
     @property
     def n_modes(self) -> int:
@@ -58,7 +60,8 @@ class ModalSystem:
         """The same system on its first ``n`` modes."""
         return ModalSystem(self.model, self.q_mean, self.mean_speed, self.wind, self.grid,
                            self.free, self.frequencies_hz[:n], self.phi[:, :n],
-                           self.stiffness[:n, :n], self.damping[:n, :n], self.load[:, :n])
+                           self.stiffness[:n, :n], self.damping[:n, :n], self.load[:, :n],
+                           self.sample_step)
 
 
 def zero_field(grid: LineGrid, mean_speed: float) -> Any:
