@@ -7,7 +7,8 @@ Modal load cross-spectrum (N x N, real: the coherence is real)::
 with the wind package's target spectra ``S_c`` and coherence ``Coh_c`` of the grid points (the
 gusts the time-domain loads interpolate); for a field sampled every ``dt`` and interpolated
 linearly in time the spectra are ``S_c sinc^4(f dt)`` (``ModalSystem.sample_step``).
-Separable coherence on the line grid factorises as ``Coh = V (x) X``: ``X_ij = rho^|i - j|`` (``rho = exp(-f C_x dx / U)``) has the Cholesky factor
+Separable coherence on the line grid factorises as ``Coh = V (x) X``: ``X_ij = rho^|i - j|``
+(``rho = exp(-f C_x dx / U)``) has the Cholesky factor
 of a first-order Markov chain, applied to ``Q`` by a two-term recursion along x, and the small
 layer factor ``V`` by an eigen-factor. Davenport coherence is formed densely.
 
