@@ -10,8 +10,10 @@ mean-wind static state and :func:`pantowind.buffeting.buffeting_response`; for e
 seed a run of :func:`pantowind.buffeting.wire_response_time_domain` (the dynamics' integrator, the
 wire loads of Eqs. 13-18, a generated field). Points: the contact wire at the middle of every
 interior span and at every interior steady arm; their variances pooled. Prints per (U, I), point
-and direction the time-domain std with its sampling error (batch means), the frequency-domain
-RMS and the ratio, and the CPU time of both.
+and direction the time-domain std with its sampling error (batch means over the records, and the
+random error of one point's RMS for a Gaussian process with the frequency-domain spectrum, Bendat
+& Piersol, over the seeds), the frequency-domain RMS (also as expected from a record of the
+run's length), the ratio, and the CPU time of both.
 """
 
 from __future__ import annotations
@@ -101,8 +103,10 @@ def run(args) -> list[dict]:
                 fd_rms = float(i * np.sqrt(np.mean(rms**2)))
                 fd_rec = float(np.sqrt(np.mean([fd.record_rms(int(dd), i, args.duration) ** 2
                                                 for dd in d])))
+                err_g = max(fd.sampling_error(int(dd), args.duration) for dd in d) / np.sqrt(
+                    len(args.seeds))
                 rows.append({"U": u, "I": i, "point": name, "direction": c, "td": std,
-                             "err": err, "fd": fd_rms, "fd_rec": fd_rec, "ratio": std / fd_rec,
+                             "err": err, "err_g": err_g, "fd": fd_rms, "fd_rec": fd_rec, "ratio": std / fd_rec,
                              "cpu_td": cpu_td, "cpu_fd": cpu_fd})
                 if name == "mid-span":
                     spectra[(u, i, c)] = (recs[:, :, sl], fd, d)
@@ -115,7 +119,8 @@ def run(args) -> list[dict]:
 def _print_rows(rows, args) -> None:
     for r in rows:
         print(f"| {r['U']:g} | {100 * r['I']:g} % | {r['point']} | {r['direction']} | "
-              f"{1000 * r['td']:.2f} +- {100 * r['err']:.1f} % | {1000 * r['fd']:.2f} | "
+              f"{1000 * r['td']:.2f} | {100 * r['err']:.1f} % | {100 * r['err_g']:.1f} % | "
+              f"{1000 * r['fd']:.2f} | "
               f"{1000 * r['fd_rec']:.2f} | "
               f"{r['ratio']:.3f} | {r['cpu_td']:.0f} / {r['cpu_fd']:.0f} |", flush=True)
 
@@ -164,10 +169,10 @@ def main() -> None:
                     help="frequency domain with the spectra of the sampled, linearly "
                          "interpolated field (default) or the target spectra")
     args = ap.parse_args()
-    print("| U [m/s] | I | point | direction | time domain std [mm] +- sampling error | "
-          "frequency domain RMS [mm] | frequency domain, record of the run's length [mm] | "
-          "ratio TD / FD (record) | CPU s TD / FD |")
-    print("|---|---|---|---|---|---|---|---|---|")
+    print("| U [m/s] | I | point | direction | time domain std [mm] | sampling error, batch "
+          "means | sampling error, Gaussian (one point) | frequency domain RMS [mm] | frequency "
+          "domain, record of the run's length [mm] | ratio TD / FD (record) | CPU s TD / FD |")
+    print("|---|---|---|---|---|---|---|---|---|---|---|")
     run(args)
 
 

@@ -96,6 +96,17 @@ class BuffetingResponse:
         lost = np.trapezoid(s * np.sinc(f * record) ** 2, f)
         return float(np.sqrt(max(var - lost, 0.0)))
 
+    def sampling_error(self, dof: int, record: float) -> float:
+        """Relative random error of an RMS estimated from one record of ``record`` [s] of the
+        displacement of ``dof``, for a Gaussian process with this spectrum (Bendat & Piersol,
+        Random Data, 4th ed., Sec. 8.2): ``0.5 / sqrt(B_e T)``, ``B_e = (int S df)^2 / int S^2
+        df`` the statistical bandwidth (independent of I)."""
+        row = _rows(self.system, np.array([dof]))[0]
+        f = np.geomspace(self.grid[0], self.grid[-1], 4000)
+        s = dof_spectrum(row, self.state_space, self.spectra, self.grid, f)
+        b_e = np.trapezoid(s, f) ** 2 / np.trapezoid(s * s, f)
+        return float(0.5 / np.sqrt(b_e * record))
+
     def peak_lateral(self, intensity: float, duration: float) -> np.ndarray:
         """(n,) expected largest ``|y|`` [m] of every node over ``duration`` [s] at intensity I:
         ``|y_mean| + g sigma_y`` with Davenport's peak factor ``g(nu T)``."""

@@ -70,3 +70,22 @@ def test_coefficient_slope_against_differences(curve):
     h = 1e-6
     fd = (curve(beta + h) - curve(beta - h)) / (2 * h)
     np.testing.assert_allclose(coefficient_slope(curve, beta), fd, atol=1e-6)
+
+
+def test_markov_cross_spectrum_against_dense_coherence(blown_catenary):
+    """The O(n) Markov factorisation of the separable coherence along x gives the modal load
+    cross-spectrum of the dense coherence matrix (with the vertical decay switched off the
+    separable and the Davenport forms are the same function, and Davenport is formed densely)."""
+    import dataclasses
+
+    from pantowind.buffeting import modal_load_spectrum, modal_system
+    from pantowind.wind import WindSettings
+
+    model, q = blown_catenary
+    flat = {f"decay_vertical_{c}": 1e-12 for c in "uvw"}
+    wind = dataclasses.replace(WindSettings(), **flat)
+    system = modal_system(model, q, 30.0, wind, None, (0.0, 0.0), 3.0, 200)
+    dense = dataclasses.replace(system, wind=dataclasses.replace(wind, coherence="davenport"))
+    for f in (0.01, 0.3, 2.0):
+        a, b = modal_load_spectrum(system, f), modal_load_spectrum(dense, f)
+        np.testing.assert_allclose(a, b, atol=1e-10 * np.abs(b).max())

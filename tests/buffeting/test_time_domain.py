@@ -3,8 +3,10 @@ alone under a generated turbulent field, wire loads of Eqs. 13-18, Newmark) on a
 the chengdu-chongqing wires: RMS lateral and vertical displacement of the contact wire at the
 interior mid-spans and steady arms, U = 30 m/s, I = 25 %.
 
-The tolerance is the sampling error of the time-domain estimate (batch means, three standard
-errors) plus the second-order drag term the linear model leaves out (std ~ I^2 / 4 = 1.6 %); the
+The tolerance is three times the random error of an RMS estimated from one record of a Gaussian
+process with this spectrum (``BuffetingResponse.sampling_error``, Bendat & Piersol; the points
+pooled over the spans can only have less) plus the second-order drag term the linear model leaves
+out (std ~ I^2 / 4 = 1.6 %); the
 frequency-domain value is the one expected for a record of the run's length (the variance of the
 record's mean removed, ``BuffetingResponse.record_rms``). The full check (12 spans, 20 and 30 m/s,
 9 % and 25 %, long records) is ``benchmarks/bench_buffeting_check.py``.
@@ -24,7 +26,7 @@ from pantowind.config import TableReader, load_toml
 from pantowind.wind import WindSettings
 
 TUNING = Path(__file__).resolve().parents[2] / "pantowind/data/validation/tuning"
-U, I, SEED, RECORD, SPIN_UP, BATCHES = 30.0, 0.25, 11, 60.0, 5.0, 6
+U, I, SEED, RECORD, SPIN_UP, BATCHES = 30.0, 0.25, 11, 100.0, 5.0, 5
 
 
 @pytest.fixture(scope="module")
@@ -63,7 +65,8 @@ def test_rms_agrees_with_time_domain(runs, point, direction):
             sl = slice(k, k + d.size)
             break
         k += d.size
-    td, err = batch_std(rec[:, :, sl], BATCHES)
-    expected = np.sqrt(np.mean([fd.record_rms(int(x), I, RECORD) ** 2 for x in dofs[(point,
-                                                                                     direction)]]))
+    td, _ = batch_std(rec[:, :, sl], BATCHES)
+    d = dofs[(point, direction)]
+    expected = np.sqrt(np.mean([fd.record_rms(int(x), I, RECORD) ** 2 for x in d]))
+    err = max(fd.sampling_error(int(x), RECORD) for x in d)
     assert td == pytest.approx(expected, rel=3 * err + 0.25 * I**2)
