@@ -106,7 +106,8 @@ def run(args) -> list[dict]:
                 err_g = max(fd.sampling_error(int(dd), args.duration) for dd in d) / np.sqrt(
                     len(args.seeds))
                 rows.append({"U": u, "I": i, "point": name, "direction": c, "td": std,
-                             "err": err, "err_g": err_g, "fd": fd_rms, "fd_rec": fd_rec, "ratio": std / fd_rec,
+                             "err": err, "err_g": err_g, "fd": fd_rms, "fd_rec": fd_rec,
+                             "ratio": std / fd_rec,
                              "cpu_td": cpu_td, "cpu_fd": cpu_fd})
                 if name == "mid-span":
                     spectra[(u, i, c)] = (recs[:, :, sl], fd, d)
