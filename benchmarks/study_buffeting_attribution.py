@@ -21,7 +21,7 @@ import numpy as np
 
 from pantowind.aerodynamics import AerodynamicSettings, mean_wind_static_state
 from pantowind.buffeting import buffeting_response
-from pantowind.wind import WindSettings
+from pantowind.wind import WindSettings, load_turbulence_preset
 
 try:  # the cut model of the check
     from bench_buffeting_check import check_points, cut_model
@@ -35,17 +35,27 @@ TUNING = Path(__file__).resolve().parent.parent / "pantowind/data/validation/tun
 
 
 def readings(base: WindSettings) -> list[tuple[str, WindSettings, AerodynamicSettings]]:
+    """The readings, one change at a time from the defaults, then the attribution campaign's
+    variants (campaigns/chengdu-chongqing-crosswind-attribution.toml)."""
     aero = AerodynamicSettings()
     lift = AerodynamicSettings(contact_wire_coefficients="contact-wire-lift-slope-1")
     r = dataclasses.replace
+    iso = r(base, **load_turbulence_preset("en1991-1-4-isotropic"))
+    decay8 = {f"decay_along_track_{c}": 8.0 for c in "uvw"}
     return [
-        ("defaults (sigma_w/sigma_u 1.0, L_w 24.2 m, C_x,w 16, C_L' 0.25)", base, aero),
-        ("sigma_w / sigma_u = 0.5", r(base, sigma_w_ratio=0.5), aero),
-        ("L_w = 7.35 m (IEC scale)", r(base, length_scale_w=7.35), aero),
-        ("L_w = 48.4 m", r(base, length_scale_w=48.4), aero),
-        ("C_x,w = 8 (slower coherence decay)", r(base, decay_along_track_w=8.0), aero),
-        ("C_x,w = 32 (faster coherence decay)", r(base, decay_along_track_w=32.0), aero),
-        ("lift slope C_L'(0) = 1.0 /rad", base, lift),
+        (f"defaults (sigma_w/sigma_u {base.sigma_w_ratio:g}, L_w {base.length_scale_w:g} m, "
+         f"C_x {base.decay_along_track_w:g}, C_L' 0.25 /rad)", base, aero),
+        ("sigma_w / sigma_u = 0.8", r(base, sigma_w_ratio=0.8), aero),
+        ("sigma_w / sigma_u = 1.0", r(base, sigma_w_ratio=1.0), aero),
+        ("L_w = 12.1 m", r(base, length_scale_w=12.1), aero),
+        ("L_w = 24.2 m", r(base, length_scale_w=24.2), aero),
+        ("C_x = 8 (u, v, w: slower coherence decay along the track)", r(base, **decay8), aero),
+        ("C_x,w = 8 (w only)", r(base, decay_along_track_w=8.0), aero),
+        ("lift slope C_L'(0) = 1.0 /rad (lift-slope-1)", base, lift),
+        ("sigma-isotropic (sigma_v = sigma_w = sigma_u, default scales)",
+         r(base, sigma_v_ratio=1.0, sigma_w_ratio=1.0), aero),
+        ("paper-reading (preset en1991-1-4-isotropic)", iso, aero),
+        ("iso-decay8-lift-slope-1", r(iso, **decay8), lift),
     ]
 
 

@@ -60,7 +60,7 @@ def buffeting_table(case: Any, mean_speeds: tuple[float, ...], intensities: tupl
                     settings: BuffetingSettings | None = None) -> BuffetingTable:
     """The buffeting response of the case's catenary at every (U, I) of the axes: one converged
     solution per mean speed (the linear response scales with I), rows over the case's evaluation
-    window; the expected maximum lateral deviation of the contact wire over the run's duration
+    window (the whole contact wire if the window holds none of its nodes); the expected maximum lateral deviation of the contact wire over the run's duration
     (its train passage), mean blow-out included."""
     from ..dynamics import prepare, run_path
     from ..wind import WindSettings
@@ -72,6 +72,9 @@ def buffeting_table(case: Any, mean_speeds: tuple[float, ...], intensities: tupl
     path = run_path(model, sim, len(case.pantographs))
     duration = path.duration(case.train_speed)
     lo, hi = (float(v) for v in path.evaluation_window)
+    xs = np.concatenate([np.asarray(c.x_nodes) for c in model.contact_wires])
+    if not np.any((xs >= lo) & (xs <= hi)):  # a stretch too short for the margins: all of it
+        lo, hi = float(xs.min()), float(xs.max())
     ra = model.rayleigh_alpha if sim.rayleigh_alpha is None else sim.rayleigh_alpha
     rb = model.rayleigh_beta if sim.rayleigh_beta is None else sim.rayleigh_beta
     wind = case.wind or WindSettings()
