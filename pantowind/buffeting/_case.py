@@ -60,8 +60,9 @@ def buffeting_table(case: Any, mean_speeds: tuple[float, ...], intensities: tupl
                     settings: BuffetingSettings | None = None) -> BuffetingTable:
     """The buffeting response of the case's catenary at every (U, I) of the axes: one converged
     solution per mean speed (the linear response scales with I), rows over the case's evaluation
-    window (the whole contact wire if the window holds none of its nodes); the expected maximum lateral deviation of the contact wire over the run's duration
-    (its train passage), mean blow-out included."""
+    window (the whole contact wire if the window holds none of its nodes); the expected maximum
+    lateral deviation of the contact wire over the run's duration (its train passage), mean
+    blow-out included."""
     from ..dynamics import prepare, run_path
     from ..wind import WindSettings
 
