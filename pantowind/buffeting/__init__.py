@@ -21,7 +21,12 @@ from ._response import (
 )
 from ._settings import BuffetingSettings
 from ._system import ModalSystem, modal_system
-from ._timedomain import batch_std, quasi_static_start, wire_response_time_domain
+from ._timedomain import (
+                        batch_std,
+                        quasi_static_start,
+                        record_sampling_error,
+                        wire_response_time_domain,
+)
 
 __all__ = [
     "COLUMNS",
@@ -42,6 +47,7 @@ __all__ = [
     "projected_load_spectra",
     "quasi_static_start",
     "read_axes",
+    "record_sampling_error",
     "spectral_grid",
     "wire_response_time_domain",
     "write_table_csv",

@@ -81,3 +81,17 @@ def batch_std(x: np.ndarray, n_batches: int) -> tuple[float, float]:
     b = x[:, : n * n_batches].reshape(x.shape[0], n_batches, n, x.shape[2])
     v = (b**2).mean(axis=(2, 3)).ravel()
     return float(np.sqrt(v.mean())), float(0.5 * v.std(ddof=1) / (np.sqrt(v.size) * v.mean()))
+
+
+def record_sampling_error(x: np.ndarray, time_step: float, segment: float = 20.0) -> float:
+    """Relative random error of the RMS of one record ``x`` (n_t,) sampled every ``time_step``
+    [s], for a Gaussian process with the record's own spectrum (Welch, ``segment`` [s] long
+    segments): ``1 / (2 sqrt(B_e T))``, ``B_e = (int S df)^2 / int S^2 df`` (Bendat & Piersol,
+    Random Data, Sec. 8.2). It uses the record alone, not a model of it."""
+    from scipy.signal import welch
+
+    x = np.asarray(x, dtype=float)
+    f, s = welch(x, fs=1.0 / time_step, nperseg=min(x.size, int(round(segment / time_step))),
+                 detrend="constant")
+    b_e = np.trapezoid(s, f) ** 2 / np.trapezoid(s * s, f)
+    return float(0.5 / np.sqrt(b_e * x.size * time_step))

@@ -4,7 +4,8 @@ the chengdu-chongqing wires: RMS lateral and vertical displacement of the contac
 interior mid-spans and steady arms, U = 30 m/s, I = 25 %.
 
 The tolerance is three times the random error of an RMS estimated from one record of a Gaussian
-process with this spectrum (``BuffetingResponse.sampling_error``, Bendat & Piersol; the points
+process with the record's own spectrum (``record_sampling_error``, Bendat & Piersol; from the
+time-domain record alone, so that a wrong frequency-domain model cannot widen it; the points
 pooled over the spans can only have less) plus the second-order drag term the linear model leaves
 out (std ~ I^2 / 4 = 1.6 %); the
 frequency-domain value is the one expected for a record of the run's length (the variance of the
@@ -20,7 +21,12 @@ import numpy as np
 import pytest
 
 from pantowind.aerodynamics import mean_wind_static_state
-from pantowind.buffeting import batch_std, buffeting_response, wire_response_time_domain
+from pantowind.buffeting import (
+    batch_std,
+    buffeting_response,
+    record_sampling_error,
+    wire_response_time_domain,
+)
 from pantowind.catenary import build_model, find_static_state, read_design
 from pantowind.config import TableReader, load_toml
 from pantowind.wind import WindSettings
@@ -68,5 +74,5 @@ def test_rms_agrees_with_time_domain(runs, point, direction):
     td, _ = batch_std(rec[:, :, sl], BATCHES)
     d = dofs[(point, direction)]
     expected = np.sqrt(np.mean([fd.record_rms(int(x), I, RECORD) ** 2 for x in d]))
-    err = max(fd.sampling_error(int(x), RECORD) for x in d)
+    err = max(record_sampling_error(rec[0, :, k], 0.005) for k in range(sl.start, sl.stop))
     assert td == pytest.approx(expected, rel=3 * err + 0.25 * I**2)
