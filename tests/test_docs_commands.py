@@ -461,10 +461,14 @@ def check_text(doc: str, text: str) -> list[str]:
     problems = []
     base = (ROOT / doc).parent
     for target in re.findall(r"\]\(([^)#\s]+)", text):
-        if not re.match(r"\w+://", target) and not (base / target).exists():
+        path = (base / target).resolve()
+        if not re.match(r"\w+://", target) and not (
+                path.is_relative_to(ROOT.resolve()) and path.exists()):
             problems.append(f"{doc}: link to {target!r}, which does not exist")
     for name in set(re.findall(r"[\w./-]*\b[A-Z][A-Z_]+\.md\b|\bshared/[\w./-]+", text)):
-        if not ((ROOT / name).exists() or (ROOT / "docs" / name).exists()):
+        inside = [p for p in (ROOT / name, ROOT / "docs" / name)
+                  if p.resolve().is_relative_to(ROOT.resolve())]
+        if not any(p.exists() for p in inside):
             problems.append(f"{doc}: names {name!r}, which is not in the repository")
     return problems
 

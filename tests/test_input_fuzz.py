@@ -48,6 +48,8 @@ def _kind(path: Path, data: dict[str, Any]) -> str:
         return "turbulence"
     if set(data) == {"variants"}:
         return "variants"
+    if set(data) == {"assessment"}:
+        return "assessment"
     if "campaign" in data or "wind" in data and "mean_speeds" in data.get("wind", {}):
         return "campaign"
     if "geometry" in data:
@@ -91,7 +93,19 @@ def _wind_loader(path: Path) -> Any:
     return load_campaign(campaign)
 
 
+def _assessment_loader(path: Path) -> Any:
+    """An ``[assessment]`` example: read as the smoke campaign's ``[assessment]`` table."""
+    import tomllib
+
+    smoke = tomllib.loads((REPO / "campaigns" / "smoke.toml").read_text())
+    smoke["assessment"] = tomllib.loads(path.read_text())["assessment"]
+    campaign = path.with_name("as-campaign.toml")
+    campaign.write_text(dumps(smoke))
+    return load_campaign(campaign)
+
+
 LOADERS: dict[str, Callable[[Path], Any]] = {
+    "assessment": _assessment_loader,
     "campaign": load_campaign,
     "case": load_case,
     "design": lambda p: load_design(str(p)),

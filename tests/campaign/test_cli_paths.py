@@ -130,7 +130,7 @@ def test_retry_failed_with_variants_reruns_only_the_failed_variant_jobs(write_ca
     status = _cli("status", tmp_path / "s")
     assert status.exit_code == 0
     assert "variants: default, stiff" in status.output
-    assert f"failed {bad.job_id} U=20 I=0.1 variant=stiff r=0: SimulationError: toy failure" \
+    assert f"failed {bad.job_id} U=20 I=10 % variant=stiff r=0: SimulationError: toy failure" \
         in status.output
     fail[0] = False
     calls.clear()

@@ -167,10 +167,9 @@ def _run_with_statistics(tmp_path, monkeypatch, statistics):
     from pantowind import assessment
 
     monkeypatch.delenv(EXECUTOR_ENV, raising=False)
-    if statistics is None:
-        monkeypatch.delattr(assessment, "run_statistics")
-    else:
-        monkeypatch.setattr(assessment, "run_statistics", statistics)
+    # None: the package has no run_statistics (the package face is lazy, so deleting the
+    # attribute would only make it load again)
+    monkeypatch.setattr(assessment, "run_statistics", statistics, raising=False)
     tmp_path.mkdir(parents=True, exist_ok=True)
     path = _short_smoke(tmp_path)
     res = CliRunner().invoke(main, ["run", str(path), "--out", str(tmp_path / "s"),

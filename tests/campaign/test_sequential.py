@@ -313,9 +313,13 @@ def test_status_dry_run_and_the_estimate_of_jobs_still_needed(files, tmp_path):
     table = cells(summary)
     status = CliRunner().invoke(main, ["status", str(out)])
     assert status.exit_code == 0
-    lines = {tuple(ln.split()[:2]): ln.split()[2:] for ln in status.output.splitlines()[3:9]}
+    lines = {}
+    for ln in status.output.splitlines()[3:9]:
+        u_text, i_percent, percent_sign, *rest = ln.split()  # I is shown as "10 %"
+        assert percent_sign == "%"
+        lines[(u_text, i_percent)] = rest
     for (u, i, _), (n, why) in table.items():
-        row = lines[(f"{u:g}", f"{i:g}")]
+        row = lines[(f"{u:g}", f"{100 * i:g}")]
         assert row[0] == f"{n}/{MAX}" and row[2] == str(n)
         assert " ".join(row[3:]) == (f"decided at {n}" if why == "decided" else why)
     dry = CliRunner().invoke(main, ["run", str(seq), "--out", str(out), "--dry-run"])
