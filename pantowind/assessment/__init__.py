@@ -8,7 +8,7 @@ Public API (docs/interfaces.md, docs/report.md)::
     write_report(store, pdf="report.pdf", csv="jobs.csv", summary_csv="summary.csv")
 """
 
-import importlib
+from ..lazy import lazy_face
 
 #: Public name -> (submodule, name there); imported on first use (PEP 562), so that
 #: reading an input file does not load the numerical kernels (numba, scipy) behind it.
@@ -117,14 +117,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):
-    source = _SOURCES.get(name)
-    if source is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(source[0], __name__), source[1])
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_face(__name__, _SOURCES, __all__)

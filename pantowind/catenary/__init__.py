@@ -7,7 +7,7 @@ state = find_static_state(model)                  # shape finding + nonlinear st
 ```
 """
 
-import importlib
+from ..lazy import lazy_face
 
 #: Public name -> (submodule, name there); imported on first use (PEP 562), so that
 #: reading an input file does not load the numerical kernels (numba, scipy) behind it.
@@ -70,14 +70,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):
-    source = _SOURCES.get(name)
-    if source is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(source[0], __name__), source[1])
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_face(__name__, _SOURCES, __all__)

@@ -5,8 +5,9 @@ The names below are imported on first use (PEP 562), so that reading a case or a
 does not compile or load the numba kernels of the time integration.
 """
 
-import importlib
 import types
+
+from ..lazy import lazy_face
 
 #: Public name -> the submodule that defines it.
 _SOURCES = {
@@ -28,17 +29,7 @@ _SOURCES = {
 __all__ = sorted(_SOURCES)
 
 
-def __getattr__(name: str):
-    module = _SOURCES.get(name)
-    if module is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(f".{module}", __name__), name)
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_face(__name__, _SOURCES, __all__)
 
 
 class _Package(types.ModuleType):

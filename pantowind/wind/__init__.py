@@ -11,7 +11,7 @@ field.layer("contact_wire") -> (3, nx, nt) view; sample_layer(...) numba bilinea
 See docs/wind.md.
 """
 
-import importlib
+from ..lazy import lazy_face
 
 #: Public name -> (submodule, name there); imported on first use (PEP 562), so that
 #: reading an input file does not load the numerical kernels (numba, scipy) behind it.
@@ -74,14 +74,4 @@ __all__ = [
 ]
 
 
-def __getattr__(name: str):
-    source = _SOURCES.get(name)
-    if source is None:
-        raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
-    value = getattr(importlib.import_module(source[0], __name__), source[1])
-    globals()[name] = value
-    return value
-
-
-def __dir__() -> list[str]:
-    return sorted(set(globals()) | set(__all__))
+__getattr__, __dir__ = lazy_face(__name__, _SOURCES, __all__)

@@ -3,6 +3,8 @@
 from __future__ import annotations
 
 import os
+import signal
+import subprocess
 import sys
 import textwrap
 from pathlib import Path
@@ -119,3 +121,21 @@ def read_attr(path: Path, key: str):
     with h5py.File(path, "r") as fh:
         v = fh.attrs[key]
     return v.decode() if isinstance(v, bytes) else v
+
+
+def start(path, out, n_jobs=1, **env):
+    return subprocess.Popen(
+        [*CLI, "run", str(path), "--out", str(out), "-j", str(n_jobs), "--no-progress"],
+        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+        env=subprocess_env(**env), start_new_session=True,
+    )
+
+
+def kill_after(proc, delay):
+    """SIGKILL the runner (and its worker processes: its own session) after ``delay`` s."""
+    try:
+        proc.wait(timeout=delay)
+    except subprocess.TimeoutExpired:
+        os.killpg(proc.pid, signal.SIGKILL)
+    proc.communicate(timeout=30)
+    return proc.returncode

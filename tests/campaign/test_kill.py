@@ -3,33 +3,13 @@
 from __future__ import annotations
 
 import csv
-import os
 import random
 import signal
-import subprocess
 
 from pantowind.campaign import expand_jobs, load_campaign, run_campaign
 from pantowind.campaign._store import verify_job_record
 
-from .conftest import CLI, record_files, store_contents, subprocess_env
-
-
-def start(path, out, n_jobs=1, **env):
-    return subprocess.Popen(
-        [*CLI, "run", str(path), "--out", str(out), "-j", str(n_jobs), "--no-progress"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        env=subprocess_env(**env), start_new_session=True,
-    )
-
-
-def kill_after(proc, delay):
-    """SIGKILL the runner (and its worker processes: its own session) after ``delay`` s."""
-    try:
-        proc.wait(timeout=delay)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-    proc.communicate(timeout=30)
-    return proc.returncode
+from .conftest import kill_after, record_files, start, store_contents
 
 
 def test_kill_minus_9_anywhere_then_resume_equals_uninterrupted_run(write_campaign, tmp_path):

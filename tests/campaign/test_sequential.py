@@ -8,10 +8,8 @@ point of a cell is that decision applied to the cell's realisations in a *fixed*
 
 from __future__ import annotations
 
-import os
 import random
 import signal
-import subprocess
 
 import pytest
 from click.testing import CliRunner
@@ -23,7 +21,13 @@ from pantowind.cli import main
 from pantowind.errors import ConfigError, SimulationError
 
 from . import toy
-from .conftest import CLI, campaign_text, record_files, store_contents, subprocess_env
+from .conftest import (
+    campaign_text,
+    kill_after,
+    record_files,
+    start,
+    store_contents,
+)
 
 MIN, MAX = 4, 12
 STOPPING = f'\n[stopping]\nrule = "verdict"\nmin_realisations = {MIN}\n'
@@ -190,38 +194,21 @@ def test_kill_minus_9_during_a_sequential_run_then_resume_gives_the_same_cells(f
     out = tmp_path / "out"
     codes = []
     for crash in ("index-write:1", "job-write:3", "job-rename:2"):
-        codes.append(_kill_after(_start(seq, out, PANTOWIND_TEST_CRASH=crash), 60))
+        codes.append(kill_after(start(seq, out, PANTOWIND_TEST_CRASH=crash), 60))
     rng = random.Random(20261219)
     for n_jobs in (2, 1, 2):
-        codes.append(_kill_after(_start(seq, out, n_jobs=n_jobs), rng.uniform(0.6, 1.2)))
+        codes.append(kill_after(start(seq, out, n_jobs=n_jobs), rng.uniform(0.6, 1.2)))
     assert codes.count(-signal.SIGKILL) == len(codes)
     status = CliRunner().invoke(main, ["status", str(out)])
     assert status.exit_code == 0 and "running" in status.output  # not finished yet
 
-    final = _start(seq, out, n_jobs=2)
+    final = start(seq, out, n_jobs=2)
     stdout, stderr = final.communicate(timeout=120)
     assert final.returncode == 0, stderr
     assert cells(open_store(out)) == table
     assert used_contents(out, table) == reference
     for p in record_files(out):
         assert verify_job_record(p, load_campaign(seq).fingerprint) == (True, "")
-
-
-def _start(path, out, n_jobs=1, **env):
-    return subprocess.Popen(
-        [*CLI, "run", str(path), "--out", str(out), "-j", str(n_jobs), "--no-progress"],
-        stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-        env=subprocess_env(**env), start_new_session=True,
-    )
-
-
-def _kill_after(proc, delay):
-    try:
-        proc.wait(timeout=delay)
-    except subprocess.TimeoutExpired:
-        os.killpg(proc.pid, signal.SIGKILL)
-    proc.communicate(timeout=30)
-    return proc.returncode
 
 
 def test_a_failed_realisation_stops_only_its_cell(files, tmp_path):
@@ -357,9 +344,9 @@ def test_report_of_a_sequential_campaign_is_byte_identical_on_every_backend_and_
     out = tmp_path / "killed"
     rng = random.Random(19122026)
     for n_jobs in (2, 1, 2):
-        proc = _start(path, out, n_jobs=n_jobs, PANTOWIND_CAMPAIGN_EXECUTOR=executor)
-        assert _kill_after(proc, rng.uniform(1.5, 3.0)) == -signal.SIGKILL
-    final = _start(path, out, n_jobs=2, PANTOWIND_CAMPAIGN_EXECUTOR=executor)
+        proc = start(path, out, n_jobs=n_jobs, PANTOWIND_CAMPAIGN_EXECUTOR=executor)
+        assert kill_after(proc, rng.uniform(1.5, 3.0)) == -signal.SIGKILL
+    final = start(path, out, n_jobs=2, PANTOWIND_CAMPAIGN_EXECUTOR=executor)
     assert final.wait(timeout=180) == 0, final.communicate()[1]
     final.communicate()
 
