@@ -20,6 +20,9 @@ train_speed_kmh = 250.0
 [simulation]
 time_step = 0.002
 
+[record]
+evaluation_window = [85.0, 135.0]
+
 [wind]
 mean_speed = 25.0
 turbulence_intensity = {i}
