@@ -36,9 +36,10 @@ The budget cases:
 * ``simple-gusts``: benchmark-simple at 320 km/h (``pantowind/data/cases/benchmark-simple-320``)
   under 30 m/s, 25 % (slack droppers, contact loss), seeds ``--seeds``.
 
-A record interval that is not a multiple of a path's time step is replaced by every step (said
-in the output). The reference costs several times the default path: time a short ``--length``
-first.
+A new route whose run fails (``SimulationError``) is reported as failed and fails the budget;
+the other routes go on. A record interval that is not a multiple of a path's time step is
+replaced by every step (said in the output). The reference costs several times the default
+path: time a short ``--length`` first.
 """
 
 from __future__ import annotations
@@ -52,6 +53,7 @@ import warnings
 from dataclasses import dataclass
 
 from pantowind import assessment, dynamics, validation, wind
+from pantowind.errors import SimulationError
 
 #: Settings of the converged reference run.
 REFERENCE = {"time_step": 5.0e-4, "residual_tolerance": 1.0e-3, "local_newton": False}
@@ -215,11 +217,18 @@ def run_case(bc: BudgetCase, seed: int | None, length: float, routes: list[dict]
     end_x = stretch_end(base, length) if bc.stretch else None
     paths = {"reference": REFERENCE, "default": {}}
     paths |= {f"new {i + 1}": r for i, r in enumerate(routes)}
-    out, notes = {}, {}
+    out, notes, failed = {}, {}, {}
     for label, overrides in paths.items():
         case, notes[label] = with_settings(base, overrides, end_x)
         t0 = time.perf_counter()
-        out[label] = run_path(case, bc, seed)
+        try:
+            out[label] = run_path(case, bc, seed)
+        except SimulationError as exc:
+            if label in ("reference", "default"):
+                raise
+            failed[label] = str(exc)
+            print(f"  {label}: the run failed: {exc}", flush=True)
+            continue
         s = out[label][2]
         print(f"  {label}: dt {case.simulation.time_step:g} s, tol "
               f"{case.simulation.residual_tolerance:g} N, local_newton "
@@ -237,10 +246,12 @@ def run_case(bc: BudgetCase, seed: int | None, length: float, routes: list[dict]
         for k in ("reference", "default", label):
             if notes.get(k):
                 print(f"  ({k}: {notes[k]})")
-        route_ok = True
+        if label in failed:
+            print(f"  (new: the run failed: {failed[label]})")
+        route_ok = route is None or label in out
         for p, ref in enumerate(out["reference"][0]):
             lines, passed = budget_table(ref, out["default"][0][p],
-                                         None if route is None else out[label][0][p])
+                                         out[label][0][p] if label in out else None)
             route_ok &= passed
             if len(out["reference"][0]) > 1:
                 print(f"pantograph {p}")
