@@ -5,6 +5,7 @@ statistic). Works on any object with the campaign store's read API (docs/interfa
 
 from __future__ import annotations
 
+import dataclasses
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -17,6 +18,10 @@ from ._sequential import CellDecision, cell_decision, prefix_rows
 from ._settings import AssessmentSettings
 from ._statistics import STATISTIC_KEYS, run_statistics
 from ._verdict import VERDICT_COLUMNS, add_verdicts
+
+#: ``stop_reason`` of a sequential cell whose prefix of done realisations ends at a failed one
+#: (the campaign runner says the same).
+FAILED_REALISATION = "failed realisation"
 
 #: The variant made of the campaign file's own tables (pantowind.campaign.DEFAULT_VARIANT).
 DEFAULT_VARIANT = "default"
@@ -265,9 +270,20 @@ def cell_decisions(jobs_df: pd.DataFrame, settings: AssessmentSettings,
             rows = prefix_rows(stats, len(stats), settings, alpha, sequential=False)
             out[key] = CellDecision(len(stats), "fixed", rows)
         else:
-            out[key] = cell_decision(stats, settings, min_realisations=sequential[0],
+            decision = cell_decision(stats, settings, min_realisations=sequential[0],
                                      max_realisations=sequential[1])
+            if not decision.decided and _failed_at(g, len(stats)):
+                # the prefix ends at a failed realisation: the cell cannot go on until it is run
+                # again (``--retry-failed``)
+                decision = dataclasses.replace(decision, stop_reason=FAILED_REALISATION)
+            out[key] = decision
     return out
+
+
+def _failed_at(cell_jobs: pd.DataFrame, realisation: int) -> bool:
+    """True when realisation ``realisation`` of the cell's jobs is stored as failed."""
+    at = cell_jobs[cell_jobs["realisation"] == realisation]
+    return bool((at["status"] == "failed").any())
 
 
 def _used(jobs_df: pd.DataFrame, decisions: dict[tuple, CellDecision]) -> pd.Series:

@@ -338,6 +338,20 @@ def test_verdict_method_settings_enter_the_fingerprint_only_when_set():
     assert form["verdict_method"] == "parametric" and "parametric_families" in form
 
 
+def test_sequential_cell_stopped_by_a_failed_realisation_says_so():
+    # realisation 3 of the 20 m/s cell failed: its verdict uses realisations 0..2 only and the
+    # summary names the reason, as the runner does (the 30 m/s cell is not affected)
+    store = _sequential_store()
+    failed = (store.jobs_df["wind_speed_mps"] == 20.0) & (store.jobs_df["realisation"] == 3)
+    store.jobs_df.loc[failed, "status"] = "failed"
+    crit = collect(store).summary
+    crit = crit[crit["limit"].notna()]
+    by_u = {u: g for u, g in crit.groupby("wind_speed_mps")}
+    assert (by_u[20.0]["stop_reason"] == "failed realisation").all()
+    assert (by_u[20.0]["n_used"] == 3).all()
+    assert (by_u[30.0]["stop_reason"] != "failed realisation").all()
+
+
 def test_sequential_cell_waits_for_its_first_realisation():
     # realisation 0 of the 20 m/s cell not done yet: its prefix is empty, whatever came after
     store = _sequential_store()
