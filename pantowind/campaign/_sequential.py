@@ -25,7 +25,6 @@ in which outcomes arrive, or the kills and resumes in between.
 from __future__ import annotations
 
 import csv
-import os
 from collections.abc import Callable, Iterable, Iterator
 from dataclasses import dataclass, field
 from pathlib import Path
@@ -246,17 +245,9 @@ def _blocked(state: CellState, k: int) -> bool:
 
 def write_cells(store_dir: Path, rows: list[dict[str, Any]]) -> None:
     """Write ``cells.csv`` atomically (a cache of the last decisions, for ``pantowind status``)."""
-    tmp = store_dir / f".{CELLS}.{os.getpid()}.tmp"
-    try:
-        with tmp.open("w", newline="", encoding="utf-8") as fh:
-            w = csv.DictWriter(fh, fieldnames=CELL_COLUMNS, lineterminator="\n")
-            w.writeheader()
-            for row in rows:
-                w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items()})
-        os.replace(tmp, store_dir / CELLS)
-    except BaseException:
-        tmp.unlink(missing_ok=True)
-        raise
+    from ._store import write_csv_cache
+
+    write_csv_cache(store_dir / CELLS, CELL_COLUMNS, rows)
 
 
 def read_cells(store_dir: Path) -> dict[Cell, dict[str, Any]]:

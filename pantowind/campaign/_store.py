@@ -29,7 +29,7 @@ import os
 import shutil
 import signal
 import socket
-from collections.abc import Callable, Iterable
+from collections.abc import Callable, Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
@@ -342,21 +342,31 @@ def _index_row(path: Path, attrs: dict[str, Any]) -> dict[str, Any]:
     return row
 
 
-def write_index(store_dir: Path, rows: Iterable[dict[str, Any]]) -> None:
-    """Write ``index.csv`` atomically (temporary file + rename)."""
-    tmp = store_dir / f".{INDEX}.{os.getpid()}.tmp"
+def write_csv_cache(path: Path, fieldnames: Sequence[str], rows: Iterable[dict[str, Any]],
+                    crash_stage: str | None = None) -> None:
+    """Write a CSV cache of the store (``index.csv``, ``cells.csv``) atomically: a temporary file
+    beside ``path``, renamed over it (removed on any error). Floats are written with ``repr`` so
+    that they read back bitwise. Not fsynced: a cache is rebuilt from the records."""
+    tmp = path.with_name(f".{path.name}.{os.getpid()}.tmp")
     try:
         with tmp.open("w", newline="", encoding="utf-8") as fh:
-            w = csv.DictWriter(fh, fieldnames=INDEX_COLUMNS, lineterminator="\n")
+            w = csv.DictWriter(fh, fieldnames=fieldnames, lineterminator="\n")
             w.writeheader()
-            _crash_point("index-write")
-            for row in sorted(rows, key=lambda r: r["job_id"]):
+            if crash_stage is not None:
+                _crash_point(crash_stage)
+            for row in rows:
                 w.writerow({k: (repr(v) if isinstance(v, float) else v) for k, v in row.items()})
-        os.replace(tmp, store_dir / INDEX)
+        os.replace(tmp, path)
     except BaseException:
         with contextlib.suppress(OSError):
             tmp.unlink()
         raise
+
+
+def write_index(store_dir: Path, rows: Iterable[dict[str, Any]]) -> None:
+    """Write ``index.csv`` atomically (temporary file + rename)."""
+    write_csv_cache(store_dir / INDEX, INDEX_COLUMNS, sorted(rows, key=lambda r: r["job_id"]),
+                    crash_stage="index-write")
 
 
 _INDEX_TYPES = {
