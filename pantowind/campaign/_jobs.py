@@ -14,10 +14,12 @@ intensity, realisations or a variant leaves every existing job, and its stored r
 
 from __future__ import annotations
 
+from collections.abc import Sequence
 from dataclasses import dataclass
 
 import numpy as np
 
+from ..errors import ConfigError
 from ._canonical import content_hash
 from ._schema import DEFAULT_VARIANT, Campaign, WindAxes, intensity_key, speed_key
 
@@ -83,6 +85,15 @@ def campaign_variants(campaign: Campaign) -> tuple[tuple[str, str], ...]:
         (DEFAULT_VARIANT, campaign.fingerprint),)
 
 
-def expand_jobs(campaign: Campaign) -> list[Job]:
-    """Every job of ``campaign`` (see :func:`expand_axes`)."""
-    return expand_axes(campaign.axes, campaign.fingerprint, campaign_variants(campaign))
+def expand_jobs(campaign: Campaign, variants: Sequence[str] = ()) -> list[Job]:
+    """Every job of ``campaign`` (see :func:`expand_axes`); with ``variants``, only the jobs of
+    those variants (e.g. one just added to the file), in the same order. An unknown name raises
+    :class:`ConfigError` naming the variants there are."""
+    jobs = expand_axes(campaign.axes, campaign.fingerprint, campaign_variants(campaign))
+    if not variants:
+        return jobs
+    unknown = [v for v in variants if v not in campaign.variant_names]
+    if unknown:
+        raise ConfigError(f"no variant {', '.join(map(repr, unknown))} in this campaign; its "
+                          f"variants are {', '.join(campaign.variant_names)}", key="--variant")
+    return [j for j in jobs if j.variant in set(variants)]

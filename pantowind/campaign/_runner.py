@@ -125,10 +125,10 @@ class PlannedJob:
 
 
 def plan(campaign: Campaign, out_dir: str | Path,
-         reuse: Sequence[str | Path] = ()) -> list[PlannedJob]:
-    """Jobs with their stored status (read-only: for ``--dry-run``); ``reuse`` as in
-    :func:`run_campaign` (status ``reuse`` for a pending job a run would copy in). Refuses, like a
-    run would, a store written by a different campaign."""
+         reuse: Sequence[str | Path] = (), variants: Sequence[str] = ()) -> list[PlannedJob]:
+    """Jobs with their stored status (read-only: for ``--dry-run``); ``reuse`` and ``variants``
+    as in :func:`run_campaign` (status ``reuse`` for a pending job a run would copy in). Refuses,
+    like a run would, a store written by a different campaign."""
     from ._store import check_compatible, refusal, refuse_foreign_dir
 
     out_dir = Path(out_dir)
@@ -140,7 +140,7 @@ def plan(campaign: Campaign, out_dir: str | Path,
         if reasons:
             raise refusal(out_dir, reasons)
         rows = scan_records(out_dir)
-    jobs = expand_jobs(campaign)
+    jobs = expand_jobs(campaign, variants)
     reused = reusable_records(reuse, (j.job_id for j in jobs if j.job_id not in rows),
                               campaign.fingerprint, out_dir) if reuse else {}
     return [
@@ -168,6 +168,7 @@ def run_campaign(
     progress: bool = True,
     cluster: Any = None,
     reuse: Sequence[str | Path] = (),
+    variants: Sequence[str] = (),
 ) -> RunSummary:
     """Run (or resume) ``campaign`` into the store ``out_dir``; returns a :class:`RunSummary`.
 
@@ -180,7 +181,9 @@ def run_campaign(
     single-threaded workers. Jobs already done are skipped, failed ones too unless
     ``retry_failed``; damaged records are moved aside and rerun. ``reuse``: other stores whose
     done records of this campaign's jobs (same job id, verified) are copied in instead of being
-    run, e.g. a campaign that shares some (U, I, variant) points with another.
+    run, e.g. a campaign that shares some (U, I, variant) points with another. ``variants``: run
+    only the jobs of these variants (e.g. one just added to the file); the others are left as they
+    are, and the summary counts the selected jobs only.
 
     Raises :class:`ConfigError` (bad input, refused resume, unreachable scheduler),
     :class:`pantowind.errors.Interrupted` (SIGINT/SIGTERM, in the main thread) and
@@ -194,16 +197,17 @@ def run_campaign(
         raise ConfigError("--scheduler needs --backend dask", key="--scheduler")
     if n_jobs is not None and n_jobs < 1:
         raise ConfigError(f"expected -j >= 1, got {n_jobs}", key="-j")
+    jobs = expand_jobs(campaign, variants)
     with StopOnSignal() as stop:
-        return _run_campaign(campaign, Path(out_dir), n_jobs, retry_failed, backend, scheduler,
-                             progress, cluster, stop, tuple(reuse))
+        return _run_campaign(campaign, jobs, Path(out_dir), n_jobs, retry_failed, backend,
+                             scheduler, progress, cluster, stop, tuple(reuse))
 
 
-def _run_campaign(campaign: Campaign, out_dir: Path, n_jobs: int | None, retry_failed: bool,
-                  backend: str, scheduler: str | None, progress: bool, cluster: Any,
-                  stop: StopOnSignal, reuse: tuple[str | Path, ...] = ()) -> RunSummary:
+def _run_campaign(campaign: Campaign, jobs: list[Job], out_dir: Path, n_jobs: int | None,
+                  retry_failed: bool, backend: str, scheduler: str | None, progress: bool,
+                  cluster: Any, stop: StopOnSignal,
+                  reuse: tuple[str | Path, ...] = ()) -> RunSummary:
     t_start = time.perf_counter()
-    jobs = expand_jobs(campaign)
     writer = StoreWriter(out_dir, campaign, critical=stop.critical)
     writer.precheck()  # refuses a foreign directory or a changed campaign; writes nothing
     pool = session = None

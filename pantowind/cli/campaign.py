@@ -50,6 +50,10 @@ def _pct(i: float) -> str:
     help="Another store whose done records of this campaign's jobs (same job id, verified) are "
          "copied in instead of run; repeatable.",
 )
+@click.option(
+    "--variant", "variants", multiple=True, metavar="NAME",
+    help="Run only the jobs of this variant (e.g. one just added to the file); repeatable.",
+)
 @click.option("--dry-run", is_flag=True, help="List the jobs, ids, seeds and status; run nothing.")
 @click.option("--no-progress", is_flag=True, help="No progress bar.")
 def run_command(
@@ -60,6 +64,7 @@ def run_command(
     backend: str,
     scheduler: str | None,
     reuse: tuple[Path, ...],
+    variants: tuple[str, ...],
     dry_run: bool,
     no_progress: bool,
 ) -> None:
@@ -77,7 +82,7 @@ def run_command(
     campaign = load_campaign(campaign_file)
     out = out_dir if out_dir is not None else Path("runs") / campaign.name
     if dry_run:
-        planned = plan(campaign, out, reuse)
+        planned = plan(campaign, out, reuse, variants)
         click.echo(f"campaign {campaign.name}: {len(planned)} jobs, fingerprint "
                    f"{campaign.fingerprint[:16]}, store {out}")
         many = len(campaign.variant_names) > 1  # the variant column only where there are some
@@ -108,6 +113,7 @@ def run_command(
             scheduler=scheduler,
             progress=not no_progress,
             reuse=reuse,
+            variants=variants,
         )
     except (RunStopped, Interrupted) as exc:
         stopped = getattr(exc, "summary", None)

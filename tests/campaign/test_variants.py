@@ -161,3 +161,41 @@ def test_real_executor_names_the_variant_key(monkeypatch, tmp_path):
     assert "[variants.bad.aerodynamics.contact_wire_coefficients]" in res.output
     assert "[wind.turbulence]" not in res.output.replace("variants.bad.wind.turbulence", "")
     assert not (tmp_path / "o").exists()
+
+
+def test_run_of_one_variant_runs_its_jobs_only_then_the_rest_resumes(write_campaign, tmp_path):
+    """``--variant NAME``: only that variant's jobs run (e.g. one just added to a stored
+    campaign); a later run without it runs the rest, and the store ends as one full run."""
+    path = _with(write_campaign(realisations=1), VARIANTS)
+    out = tmp_path / "store"
+    res = CliRunner().invoke(main, ["run", str(path), "--out", str(out), "--variant", "stiff",
+                                    "-j", "1", "--backend", "serial", "--no-progress"])
+    assert res.exit_code == 0, res.output
+    assert "4/4 done" in res.output
+    jobs = open_store(out).jobs()
+    done = jobs[jobs["status"] == "done"]
+    assert set(done["variant"]) == {"stiff"} and len(done) == 4
+    assert set(jobs[jobs["status"] != "done"]["status"]) == {"missing"}
+    dry = CliRunner().invoke(main, ["run", str(path), "--out", str(out), "--dry-run"])
+    assert "4 done, 0 failed, 8 pending" in dry.output
+    res = CliRunner().invoke(main, ["run", str(path), "--out", str(out), "--backend", "serial",
+                                    "--no-progress"])
+    assert res.exit_code == 0 and "12/12 done" in res.output and "ran 8 job(s)" in res.output
+    full = tmp_path / "full"
+    run_campaign(load_campaign(path), full, n_jobs=1, backend="serial", progress=False)
+    a, b = open_store(out), open_store(full)
+    assert set(a.jobs()["status"]) == {"done"}
+    assert sorted(a.jobs()["job_id"]) == sorted(b.jobs()["job_id"])
+    for jid in a.jobs()["job_id"]:
+        assert a.load_statistics(jid) == b.load_statistics(jid)
+
+
+def test_unknown_variant_exits_2_naming_the_variants_and_writes_nothing(write_campaign, tmp_path):
+    path = _with(write_campaign(realisations=1), VARIANTS)
+    out = tmp_path / "store"
+    for extra in ([], ["--dry-run"]):
+        res = CliRunner().invoke(main, ["run", str(path), "--out", str(out), "--variant", "stif",
+                                        "--no-progress", *extra])
+        assert res.exit_code == 2, res.output
+        assert "[--variant]" in res.output and "default, stiff, same" in res.output
+        assert not out.exists()
