@@ -88,13 +88,13 @@ def run_command(
         many = len(campaign.variant_names) > 1  # the variant column only where there are some
         width = max(len("variant"), *(len(v) for v in campaign.variant_names))
         vhead = f"  {'variant':{width}}" if many else ""
-        click.echo(f"{'job_id':16}  {'U_mps':>7}  {'I':>6}{vhead}  {'real':>5}  {'seed':>20}  "
+        click.echo(f"{'job_id':16}  {'U_mps':>7}  {'I':>8}{vhead}  {'real':>5}  {'seed':>20}  "
                    "status")
         for p in planned:
             j = p.job
             vcol = f"  {j.variant:{width}}" if many else ""
             click.echo(
-                f"{j.job_id:16}  {_fmt(j.wind_speed_mps):>7}  {_fmt(j.turbulence_intensity):>6}"
+                f"{j.job_id:16}  {_fmt(j.wind_speed_mps):>7}  {_pct(j.turbulence_intensity):>8}"
                 f"{vcol}  {j.realisation:>5}  {j.seed:>20}  {p.status}"
             )
         shown = ("done", "failed", "reuse", "pending") if reuse else ("done", "failed", "pending")
