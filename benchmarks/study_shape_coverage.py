@@ -31,7 +31,10 @@ one cell (U, I, variant, pantograph). Output (markdown on stdout, a Q-Q figure a
    family, n): ``below`` when, for both schemes, even the coverage at the favourable end is more
    than 2 Monte Carlo standard errors below 1 - alpha; ``meets`` when for neither it is (1 - alpha
    lies within the uncertainty, or below it); ``mixed`` otherwise.
-3. **Run length**: the skewness of the cell against that of the stored full-line cells of 10
+3. **Skew-implied coverage** of the normal bound: its coverage on a three-parameter lognormal
+   population with the cell's G1 (and the ends of G1's 90 % interval), a model-based reading with
+   more power than the subsampling when the cell is small.
+4. **Run length**: the skewness of the cell against that of the stored full-line cells of 10
    realisations (docs/data/case-study), compared like for like (the mean G1 of subsamples of 10).
 
 ``--synthetic`` instead measures the two coverage estimators where the answer is known: cells of
@@ -283,6 +286,14 @@ def _cov(c: float, r: tuple[float, float]) -> str:
 def print_coverage(cell: pd.DataFrame, settings: AssessmentSettings, reps: int,
                    seed: int) -> None:
     nominal = settings.verdict_confidence_level
+    size = len(cell)
+    for kind in ("max", "min"):
+        p = reference_level(kind, settings)
+        lo = int(sps.binom.ppf((1.0 - QUANTILE_CI) / 2.0, size, p))
+        hi = int(sps.binom.ppf((1.0 + QUANTILE_CI) / 2.0, size, p)) + 1
+        print(f"reference of a '{kind}' criterion: the {p:.0%} quantile of the {size} (type 8), "
+              f"its {QUANTILE_CI:.0%} interval the order statistics {lo}..{hi}")
+    print()
     print(f"| statistic | family | n | finite [q at its {QUANTILE_CI:.0%} CI ends] | "
           "smoothed [same] | verdict | check pass | as used: finite | as used: smoothed | "
           "verdict as used |")
@@ -298,6 +309,58 @@ def print_coverage(cell: pd.DataFrame, settings: AssessmentSettings, reps: int,
                       f"{c.pass_rate:.2f} | {_cov(c.finite_used, c.finite_used_range)} | "
                       f"{_cov(c.smoothed_used, c.smoothed_used_range)} | "
                       f"{c.verdict(nominal, used=True)} |")
+
+
+# ----------------------------------------------------------------------------- skew-implied
+def lognormal_shape(skewness: float) -> float:
+    """The sigma of the lognormal law whose skewness is ``|skewness|``:
+    ``(exp(s^2) + 2) sqrt(exp(s^2) - 1) = |skewness|``."""
+    g = abs(skewness)
+    return float(optimize.brentq(
+        lambda s: (math.exp(s * s) + 2.0) * math.sqrt(math.expm1(s * s)) - g, 1e-8, 3.0))
+
+
+def skewed_draws(skewness: float, n: int, reps: int, rng: np.random.Generator,
+                 p: float) -> tuple[np.ndarray, float]:
+    """(reps, n) draws of a (mirrored for a negative skewness) lognormal law of the given
+    skewness, and its exact p-quantile; normal for ``|skewness| < 1e-3``."""
+    z = rng.standard_normal((reps, n))
+    if abs(skewness) < 1e-3:
+        return z, float(sps.norm.ppf(p))
+    s = lognormal_shape(skewness)
+    if skewness > 0:
+        return np.exp(s * z), math.exp(s * sps.norm.ppf(p))
+    return -np.exp(s * z), -math.exp(s * sps.norm.isf(p))
+
+
+def implied_coverage(skewness: float, kind: str, n: int, reps: int,
+                     settings: AssessmentSettings, rng: np.random.Generator) -> float:
+    """Coverage of the normal bound on a population of the given skewness (a three-parameter
+    lognormal law): what the cell's skewness alone implies for the normal rule."""
+    draws, q = skewed_draws(skewness, n, reps, rng, reference_level(kind, settings))
+    bound, _ = bounds_and_checks(draws, kind, "normal", settings)
+    return coverage(bound, q, kind)[0]
+
+
+def print_implied(cell: pd.DataFrame, settings: AssessmentSettings, reps: int,
+                  seed: int) -> None:
+    """The normal bound's coverage implied by each criterion statistic's G1 and the ends of its
+    90 % interval (G1 +- 1.645 se)."""
+    print("| statistic | G1 [90 % interval] | "
+          + " | ".join(f"normal bound, n = {n}: at G1 [at the ends]" for n in SIZES) + " |")
+    print("|---|---|" + "---|" * len(SIZES))
+    for si, (stat, kind) in enumerate(CRITERIA.items()):
+        v = cell[stat].to_numpy(float)
+        g, se = float(sps.skew(v, bias=False)), skewness_se(v.size)
+        skews = (g, g - 1.645 * se, g + 1.645 * se)
+        cols = []
+        for n in SIZES:
+            c = [implied_coverage(x, kind, n, reps, settings,
+                                  np.random.default_rng([seed, 7, si, n, j]))
+                 for j, x in enumerate(skews)]
+            cols.append(f"{c[0]:.3f} [{min(c[1:]):.2f}, {max(c[1:]):.2f}]")
+        print(f"| {stat} | {g:+.2f} [{skews[1]:+.2f}, {skews[2]:+.2f}] | "
+              + " | ".join(cols) + " |")
 
 
 # ----------------------------------------------------------------------------- run length
@@ -490,6 +553,8 @@ def main() -> None:
     print_shape(cell, settings)
     print()
     print_coverage(cell, settings, args.reps, args.seed)
+    print()
+    print_implied(cell, settings, args.reps // 2, args.seed)
     print()
     print_run_length(cell, args.reps, args.seed)
     title = (f"U = {args.u:g} m/s, I = {args.i:g}, {args.variant}: {len(cell)} realisations "

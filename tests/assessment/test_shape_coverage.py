@@ -120,3 +120,18 @@ def test_smoothed_population_keeps_the_variance_and_knows_its_quantile():
 def test_coverage_verdict(finite, smoothed, want):
     """``below`` only when the favourable end of both ranges is 2 standard errors short."""
     assert study.coverage_verdict(finite, smoothed, 2000, 2000, 0.95) == want
+
+
+@pytest.mark.parametrize("skewness", [0.4, 2.0, -0.8])
+def test_skewed_population_has_the_skewness_and_the_quantile(skewness):
+    rng = np.random.default_rng(95)
+    draws, q = study.skewed_draws(skewness, 400_000, 1, rng, 0.95)
+    assert sps.skew(draws[0]) == pytest.approx(skewness, abs=0.04 + 0.05 * abs(skewness))
+    assert abs(np.mean(draws[0] <= q) - 0.95) <= tolerance(0.95, draws.size)
+
+
+def test_implied_coverage_without_skew_is_the_noncentral_t_probability():
+    rng = np.random.default_rng(5)
+    got = study.implied_coverage(0.0, "max", 10, REPS, SETTINGS, rng)
+    want = exact_normal_coverage(10, 0.95, "max")
+    assert abs(got - want) <= tolerance(want, REPS)
