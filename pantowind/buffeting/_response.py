@@ -18,6 +18,16 @@ State space ``z' = A z + [0; F]``, ``A = [[0, I], [-K, -C]] = Psi Lambda Psi^-1`
 between the spectral points, ``W_kl = int G_kl(f) D_k D_l^* df`` is integrated in closed form
 (partial fractions, ``1/(a b) = (1/a + 1/b) / (a + b)``, logarithms), so resonance peaks of any
 width are integrated exactly; the modal covariance is ``P W P^H`` (velocities: the bottom rows).
+
+The screen's path (:func:`streamed_covariances`) gives the same ``W`` without storing ``G``:
+with ``G`` linear on each interval, ``W = E o sum_p (u_p G_p - G_p v_p)`` (``o`` the elementwise
+product, ``E_kl = 1 / (2 pi i d_kl)``, ``u_p``, ``v_p`` diagonal weights of the spectral point p
+from the logarithms of its two intervals, :func:`point_weights`), so each ``G_p`` is formed,
+added to every accumulator that needs it (the grid, every other point of it, the modes below
+half the cut-off) and dropped. The eigenvalues of the real ``A`` come in conjugate pairs
+(``Psi = [Psi_t, conj(Psi_t)]``, ``R = [R_t; conj(R_t)]``), so ``G`` is known from its top
+half ``R_t S_F [R_t^H, R_t^T]``: four real products of N x N matrices instead of a complex
+2N x N by N x 2N one.
 """
 
 from __future__ import annotations
@@ -25,12 +35,15 @@ from __future__ import annotations
 from dataclasses import dataclass
 
 import numpy as np
+from numba import njit
 from scipy.signal import lfilter
 
 from ..wind import coherence, frequencies, target_spectrum
 from ._system import ModalSystem
 
 COMPONENTS = ("u", "v", "w")
+#: Largest memory the modal load spectra kept for a refined grid may take [bytes].
+CACHE_BYTES = 2.0e9
 
 
 def spectral_grid(system: ModalSystem, n: int) -> np.ndarray:
@@ -38,6 +51,23 @@ def spectral_grid(system: ModalSystem, n: int) -> np.ndarray:
     (the band of the time-domain field: ``pantowind.wind.frequencies``)."""
     f = frequencies(system.wind)
     return np.geomspace(f[0], f[-1], int(n))
+
+
+def refine_grid(grid: np.ndarray) -> np.ndarray:
+    """(2n - 1,) the points of ``grid`` (n,) and the geometric mid-points between them (so that
+    every other point of the refined grid is the old one, exactly)."""
+    mid = np.sqrt(grid[1:] * grid[:-1])
+    out = np.empty(2 * grid.size - 1)
+    out[0::2], out[1::2] = grid, mid
+    return out
+
+
+def every_other(n: int) -> np.ndarray:
+    """Indices of every other of ``n`` spectral points, the last kept."""
+    keep = list(range(0, n, 2))
+    if keep[-1] != n - 1:
+        keep.append(n - 1)
+    return np.array(keep, dtype=np.int64)
 
 
 def modal_load_spectrum(system: ModalSystem, f: float) -> np.ndarray:
@@ -84,12 +114,15 @@ def _psd_factor(v: np.ndarray) -> np.ndarray:
 @dataclass
 class StateSpace:
     """Eigen-decomposition of the modal state-space matrix: ``lam`` (2N,), ``p`` (N, 2N)
-    displacement rows, ``pv`` (N, 2N) velocity rows of Psi, ``r`` (2N, N) right half of Psi^-1."""
+    displacement rows, ``pv`` (N, 2N) velocity rows of Psi, ``r`` (2N, N) right half of Psi^-1;
+    ``paired``: the eigenvalues are N complex ones followed by their N conjugates (every mode
+    under-damped), so the bottom half of ``r`` is the conjugate of the top."""
 
     lam: np.ndarray
     p: np.ndarray
     pv: np.ndarray
     r: np.ndarray
+    paired: bool = False
 
     @classmethod
     def of(cls, system: ModalSystem) -> StateSpace:
@@ -99,8 +132,15 @@ class StateSpace:
         if np.any(lam.real >= 0):
             raise ValueError("the linearised system has an undamped or unstable mode "
                              f"(largest real part {lam.real.max():.3g} 1/s)")
+        top = np.flatnonzero(lam.imag > 0)
+        paired = top.size == n
+        if paired:  # [Psi_t, conj(Psi_t)]: LAPACK returns the conjugate vectors exactly
+            lam = np.concatenate([lam[top], np.conj(lam[top])])
+            psi = np.hstack([psi[:, top], np.conj(psi[:, top])])
         inv = np.linalg.inv(psi)
-        return cls(lam, psi[:n], psi[n:], inv[:, n:])
+        if paired:
+            inv[n:] = np.conj(inv[:n])
+        return cls(lam, psi[:n], psi[n:], inv[:, n:], paired)
 
     def transfer_diag(self, f: float) -> np.ndarray:
         """(2N,) D(f) = 1 / (2 pi i f - lambda)."""
@@ -160,3 +200,119 @@ def dof_spectrum(row: np.ndarray, ss: StateSpace, gs: list[np.ndarray], grid: np
         yd = y * ss.transfer_diag(fi)
         out[i] = float(np.real(yd @ g @ np.conj(yd)))
     return out
+
+
+def point_weights(lam: np.ndarray, grid: np.ndarray) -> tuple[np.ndarray, np.ndarray]:
+    """``(u, v)`` (n_points, 2N) complex: the weights of the spectral points in the closed form,
+    ``W = E o sum_p (u_p[:, None] G_p - G_p v_p[None, :])`` (module docstring). On the interval
+    ``[fa, fb]`` with ``G = G_a (fb - f) / h + G_b (f - fa) / h``, ``mu = lam / (2 pi i)``, ``nu =
+    -conj(lam) / (2 pi i)``, ``Lk = log((fb - mu) / (fa - mu)) / h`` (and ``Ll`` with ``nu``):
+    ``u_a += (fb - mu) Lk``, ``u_b += (mu - fa) Lk``, ``v_a += (fb - nu) Ll``, ``v_b += (nu - fa)
+    Ll``."""
+    mu = lam / (2j * np.pi)
+    nu = -np.conj(lam) / (2j * np.pi)
+    u = np.zeros((grid.size, lam.size), dtype=complex)
+    v = np.zeros((grid.size, lam.size), dtype=complex)
+    for a in range(grid.size - 1):
+        fa, fb = grid[a], grid[a + 1]
+        h = fb - fa
+        lk = (np.log(fb - mu) - np.log(fa - mu)) / h
+        ll = (np.log(fb - nu) - np.log(fa - nu)) / h
+        u[a] += (fb - mu) * lk
+        u[a + 1] += (mu - fa) * lk
+        v[a] += (fb - nu) * ll
+        v[a + 1] += (nu - fa) * ll
+    return u, v
+
+
+def closing_factor(lam: np.ndarray) -> np.ndarray:
+    """(2N, 2N) ``E_kl = 1 / (2 pi i d_kl)``, ``d_kl = -(lam_k + conj(lam_l))``."""
+    return 1.0 / (2j * np.pi * -(lam[:, None] + np.conj(lam)[None, :]))
+
+
+@njit(cache=True)
+def _accumulate_paired(acc, a, b, c, d, u, v):  # pragma: no cover - numba
+    """``acc += u G - G v`` with ``G`` from its top half: ``G_tt = (a + b) + i (c - d)``, ``G_tb
+    = (a - b) + i (c + d)``, ``G_bt = conj(G_tb)``, ``G_bb = conj(G_tt)`` (N x N real a..d)."""
+    n = a.shape[0]
+    for k in range(n):
+        for m in range(n):
+            gtt = complex(a[k, m] + b[k, m], c[k, m] - d[k, m])
+            gtb = complex(a[k, m] - b[k, m], c[k, m] + d[k, m])
+            acc[k, m] += gtt * (u[k] - v[m])
+            acc[k, n + m] += gtb * (u[k] - v[n + m])
+            acc[n + k, m] += np.conj(gtb) * (u[n + k] - v[m])
+            acc[n + k, n + m] += np.conj(gtt) * (u[n + k] - v[n + m])
+
+
+@njit(cache=True)
+def _accumulate_full(acc, g, u, v):  # pragma: no cover - numba
+    """``acc += u G - G v`` (2N x 2N complex ``g``)."""
+    n = g.shape[0]
+    for k in range(n):
+        for m in range(n):
+            acc[k, m] += g[k, m] * (u[k] - v[m])
+
+
+def point_products(ss: StateSpace, sf: np.ndarray) -> tuple[np.ndarray, ...]:
+    """What :func:`accumulate_point` needs of ``G = R S_F R^H`` at one point (``sf`` (N, N)
+    real): the four real products of its top half if ``ss.paired``, else ``G`` itself."""
+    if ss.paired:
+        n = sf.shape[0]
+        rr, ri = np.ascontiguousarray(ss.r[:n].real), np.ascontiguousarray(ss.r[:n].imag)
+        ur, ui = rr @ sf, ri @ sf
+        return ur @ rr.T, ui @ ri.T, ui @ rr.T, ur @ ri.T
+    g = ((ss.r.real @ sf) + 1j * (ss.r.imag @ sf)) @ ss.r.conj().T
+    return (np.ascontiguousarray(g),)
+
+
+def accumulate_point(acc: np.ndarray, products: tuple[np.ndarray, ...], u: np.ndarray,
+                     v: np.ndarray) -> None:
+    """``acc += u G - G v`` for one spectral point (``products`` of :func:`point_products`)."""
+    if len(products) == 4:
+        _accumulate_paired(acc, *products, u, v)
+    else:
+        _accumulate_full(acc, products[0], u, v)
+
+
+def streamed_covariances(system: ModalSystem, ss: StateSpace, grid: np.ndarray, half: int,
+                         ss_half: StateSpace, cache: dict | None = None
+                         ) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """``(W, W_coarse, W_half)``: ``W`` of the module docstring on ``grid``, on every other point
+    of it (:func:`every_other`) and of the first ``half`` modes (state space ``ss_half``) on
+    ``grid``, in one pass over the points; each modal load spectrum is computed once (or taken
+    from ``cache``, a dict frequency -> S_F that is filled as it goes)."""
+    coarse = every_other(grid.size)
+    slot = {int(p): i for i, p in enumerate(coarse)}
+    u, v = point_weights(ss.lam, grid)
+    uc, vc = point_weights(ss.lam, grid[coarse])
+    uh, vh = point_weights(ss_half.lam, grid)
+    n2, h2 = ss.lam.size, ss_half.lam.size
+    acc, acc_c = np.zeros((n2, n2), complex), np.zeros((n2, n2), complex)
+    acc_h = np.zeros((h2, h2), complex)
+    for p, f in enumerate(grid):
+        sf = None if cache is None else cache.get(float(f))
+        if sf is None:
+            sf = modal_load_spectrum(system, float(f))
+            if cache is not None and (len(cache) + 1) * sf.nbytes <= CACHE_BYTES:
+                cache[float(f)] = sf
+        prods = point_products(ss, sf)
+        accumulate_point(acc, prods, u[p], v[p])
+        if p in slot:
+            accumulate_point(acc_c, prods, uc[slot[p]], vc[slot[p]])
+        del prods
+        accumulate_point(acc_h, point_products(ss_half, np.ascontiguousarray(sf[:half, :half])),
+                         uh[p], vh[p])
+    return (acc * closing_factor(ss.lam), acc_c * closing_factor(ss.lam),
+            acc_h * closing_factor(ss_half.lam))
+
+
+def real_covariance(rows: np.ndarray, w: np.ndarray) -> np.ndarray:
+    """(N, N) ``Re(rows W rows^H)``: the modal covariance of displacements (``rows = p``) or
+    velocities (``rows = pv``)."""
+    return np.real((rows @ w) @ rows.conj().T)
+
+
+def node_variances(phi_rows: np.ndarray, t: np.ndarray) -> np.ndarray:
+    """(n,) ``diag(phi_rows T phi_rows^T)`` for the modal rows (n, N) of the DOFs."""
+    return ((phi_rows @ t) * phi_rows).sum(axis=1)
