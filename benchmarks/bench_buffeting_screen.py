@@ -5,7 +5,9 @@ baseline revision run in the same process (docs/buffeting.md, "Cost"; docs/perfo
         [--source pantowind/data/validation/tuning/crosswind-preview-12span.toml] [--speed 30] \\
         [--baseline 131f913] [--no-baseline]
 
-Both solutions run on one BLAS thread (``threadpool_limits``) under cProfile; the time is split
+Both solutions run on one BLAS thread (``threadpool_limits``) under cProfile, after a warm-up that
+compiles each package's numba kernels (a baseline extracted from git has no numba cache); the
+time is split
 into: modes (shift-invert Lanczos), K_a (differences of the loads along the modes), S_F (modal
 gust cross-spectra, Q Coh Q^T), G (``R S_F R^H``), state-space eig, W (closed-form integration),
 nodes (modal covariance to the wire nodes). Printed: CPU s per part, total CPU and wall, the
@@ -61,8 +63,11 @@ def _parts(stats: pstats.Stats) -> dict[str, float]:
 def solve(package: str, model, q, speed, wind, aero, rayleigh):
     """``(response, cpu_s, wall_s, parts)`` of one solution with the package ``package``."""
     buffeting = importlib.import_module(f"{package}.buffeting")
+    system = importlib.import_module(f"{package}.buffeting._system")
     prof = cProfile.Profile(timer=time.process_time)
     with threadpool_limits(limits=1, user_api="blas"):
+        # warm-up: the package's numba kernels (the loads) compiled before the clock starts
+        system.modal_system(model, q, speed, wind, aero, rayleigh, 1.0, 1000)
         t0, w0 = time.process_time(), time.perf_counter()
         prof.enable()
         r = buffeting.buffeting_response(model, q, speed, wind, aero, rayleigh)

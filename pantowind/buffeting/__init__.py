@@ -10,7 +10,15 @@ The time-domain counterpart (the check): :func:`wire_response_time_domain`.
 """
 
 from ._analysis import BuffetingResponse, WireNodes, buffeting_response
-from ._case import COLUMNS, BuffetingTable, buffeting_table, plot_table, read_axes, write_table_csv
+from ._case import (
+                    COLUMNS,
+                    BuffetingTable,
+                    buffeting_table,
+                    plot_table,
+                    read_axes,
+                    running_wire,
+                    write_table_csv,
+)
 from ._peak import davenport_peak_factor
 from ._response import (
                         StateSpace,
@@ -48,6 +56,7 @@ __all__ = [
     "quasi_static_start",
     "read_axes",
     "record_sampling_error",
+    "running_wire",
     "spectral_grid",
     "wire_response_time_domain",
     "write_table_csv",

@@ -17,7 +17,8 @@ from ._settings import BuffetingSettings
 #: Columns of the table, in order (units in the names; lengths in m).
 COLUMNS = ("mean_speed_mps", "turbulence_intensity", "n_modes", "rms_lateral_max_m",
            "rms_vertical_max_m", "rms_lateral_midspan_m", "rms_vertical_midspan_m",
-           "mean_blowout_max_m", "peak_factor", "max_lateral_deviation_m", "cpu_s")
+           "mean_blowout_max_m", "peak_factor", "max_lateral_deviation_m",
+           "max_lateral_deviation_running_m", "cpu_s")
 
 
 @dataclass
@@ -112,8 +113,35 @@ def _row(r: BuffetingResponse, q_rest: np.ndarray, intensity: float, duration: f
         "mean_blowout_max_m": float(np.abs(r.y_mean[cw] - q_rest[n.y_dof[cw]]).max()),
         "peak_factor": float(g),
         "max_lateral_deviation_m": float(peak[k]),
+        "max_lateral_deviation_running_m": float(peak[cw & running_wire(model, n, r.z_mean)].max()),
         "cpu_s": cpu,
     }
+
+
+def running_wire(model: Any, nodes: Any, z_mean: np.ndarray) -> np.ndarray:
+    """(n,) bool: the contact-wire nodes of ``nodes`` (a :class:`WireNodes`) on the lowest contact
+    wire at their x, i.e. the wire a pantograph meets (``z_mean`` (n,) the nodes' heights [m];
+    the other contact wires' heights interpolated linearly at the node's x). Where a single
+    contact wire runs, all its nodes; in an overlap, the out-of-running wire rising to its anchor
+    is left out."""
+    out = nodes.kind == 0
+    wires = [np.asarray(c.node_z_dofs) for c in model.contact_wires]
+    if len(wires) < 2:
+        return out
+    pos = {int(d): i for i, d in enumerate(nodes.z_dof)}
+    for a, za in enumerate(wires):
+        ia = np.array([pos[int(d)] for d in za])
+        for b, zb in enumerate(wires):
+            if a == b:
+                continue
+            ib = np.array([pos[int(d)] for d in zb])
+            xb = nodes.x[ib]
+            order = np.argsort(xb)
+            xb, hb = xb[order], z_mean[ib][order]
+            inside = (nodes.x[ia] >= xb[0]) & (nodes.x[ia] <= xb[-1])
+            above = z_mean[ia] > np.interp(nodes.x[ia], xb, hb)
+            out[ia[inside & above]] = False
+    return out
 
 
 def _midspan_nodes(model: Any, nodes: Any, mask: np.ndarray) -> np.ndarray:

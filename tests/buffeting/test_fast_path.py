@@ -106,3 +106,27 @@ def test_refined_grid_keeps_its_points():
     assert fine.size == 17
     np.testing.assert_array_equal(fine[every_other(fine.size)], grid)
     np.testing.assert_allclose(fine[1::2], np.sqrt(grid[1:] * grid[:-1]), rtol=1e-15)
+
+
+def test_running_wire_leaves_out_the_rising_wire_of_an_overlap():
+    """Two contact wires overlapping on 10-20 m, crossing at 15 m: wire A runs until 15 m then
+    rises to its anchor at 20 m, wire B comes down from 10 m (above A until the crossing). The
+    running wire is the lower one at each x (the analytic heights decide)."""
+    import types
+
+    from pantowind.buffeting import WireNodes, running_wire
+
+    xa, xb = np.linspace(0.0, 20.0, 41), np.linspace(10.0, 30.0, 37)
+    za = np.where(xa > 15.0, 0.04 * (xa - 15.0), 0.0)
+    zb = np.where(xb < 15.0, 0.04 * (15.0 - xb), 0.0) - 1e-4
+    dofs_a, dofs_b = np.arange(xa.size), xa.size + np.arange(xb.size)
+    nodes = WireNodes(np.concatenate([xa, xb, [5.0]]), np.array([0] * (xa.size + xb.size) + [1]),
+                      np.zeros(xa.size + xb.size + 1, int),
+                      np.concatenate([dofs_a, dofs_b, [999]]))
+    model = types.SimpleNamespace(contact_wires=[types.SimpleNamespace(node_z_dofs=dofs_a),
+                                                 types.SimpleNamespace(node_z_dofs=dofs_b)])
+    got = running_wire(model, nodes, np.concatenate([za, zb, [1.0]]))
+    # B lies 0.1 mm below A where both are flat, so the crossing is at x = 15 - 0.0025 m
+    np.testing.assert_array_equal(got[: xa.size], xa < 15.0 - 0.0025)  # A above B beyond it
+    np.testing.assert_array_equal(got[xa.size:-1], xb >= 15.0 - 0.0025)  # B above A before it
+    assert not got[-1]  # a messenger node is never on the running contact wire
