@@ -5,7 +5,8 @@
 * the streamed closed form (``W`` from the point weights, ``G`` from its conjugate top half, never
   stored; every other point and the half basis in the same pass) against ``modal_covariance`` of
   the stored ``G = R S_F R^H`` (``projected_load_spectra``), both on the same grid: they are the
-  same sums in another order, so they agree to rounding.
+  same sums in another order, so they agree to rounding;
+* the running contact wire of an overlap against the wires' analytic heights.
 """
 
 from __future__ import annotations
