@@ -28,12 +28,14 @@ VERDICT_METHODS = ("binomial", "parametric")
 #: per-criterion tables ``[assessment.verdict_methods]`` and ``[assessment.parametric_families]``.
 CRITERION_STATISTICS = ("stat_max_N", "stat_min_N", "max_lateral_deviation_m", "max_head_uplift_m")
 #: Family of each criterion statistic for the parametric verdict, from the evidence in
-#: docs/report.md ("Family per statistic"); the lateral deviation and the head uplift have none
-#: (no family passes its checks on the stored cells): they stay binomial unless a campaign
-#: names one in ``[assessment.parametric_families]``.
+#: docs/report.md ("Family per statistic"): Gumbel (largest / smallest extreme value) for the
+#: statistical maximum and minimum, the only family whose bound reaches nominal coverage on the
+#: 200-realisation cell (the normal bound covers about 0.90); the lateral deviation and the head
+#: uplift have none: they stay binomial unless a campaign names one in
+#: ``[assessment.parametric_families]``.
 DEFAULT_FAMILIES = (
-    ("stat_max_N", "normal"),
-    ("stat_min_N", "normal"),
+    ("stat_max_N", "gumbel"),
+    ("stat_min_N", "gumbel"),
 )
 #: What the head uplift is measured from (docs/report.md, "Head uplift"): the head's static
 #: contact position at the run's start; the contact-wire height at the same x of the catenary

@@ -158,6 +158,7 @@ def _stream(rng, n, stat_max=(368.0, 7.8), stat_min=(79.5, 6.0)):
 
 
 GUMBEL_MAXIMA = (("max_head_uplift_m", "gumbel"), ("max_lateral_deviation_m", "gumbel"))
+NORMAL_FORCES = (("stat_max_N", "normal"), ("stat_min_N", "normal"))
 PARAMETRIC = AssessmentSettings(stat_max_limit_N=450.0, verdict_method="parametric",
                                 parametric_families=GUMBEL_MAXIMA)
 
@@ -173,7 +174,9 @@ def test_statistic_without_family_stays_binomial():
 
 def test_cell_decision_parametric_stops_at_the_first_look_with_iso_bounds():
     stats = _stream(np.random.default_rng(8), 60)
-    d = cell_decision(stats, PARAMETRIC, min_realisations=10, max_realisations=200)
+    iso = AssessmentSettings(stat_max_limit_N=450.0, verdict_method="parametric",
+                             parametric_families=GUMBEL_MAXIMA + (("stat_max_N", "normal"),))
+    d = cell_decision(stats, iso, min_realisations=10, max_realisations=200)
     assert (d.n_used, d.stop_reason, d.decided) == (10, "decided", True)
     row = next(r for r in d.rows if r["statistic"] == "stat_max_N")
     x = np.array([s[0]["stat_max_N"] for s in stats[:10]])
@@ -183,7 +186,7 @@ def test_cell_decision_parametric_stops_at_the_first_look_with_iso_bounds():
     assert row["verdict_method"] == "parametric" and row["verdict"] == "acceptable"
     # realisations beyond the prefix do not matter
     later = stats[:10] + _stream(np.random.default_rng(99), 50, stat_max=(600.0, 50.0))
-    assert repr(cell_decision(later, PARAMETRIC, min_realisations=10,
+    assert repr(cell_decision(later, iso, min_realisations=10,
                               max_realisations=200)) == repr(d)
 
 
@@ -253,13 +256,13 @@ def test_peeking_at_the_fixed_tolerance_rule_inflates_the_error():
 def test_verdict_method_settings_from_toml():
     data = {"verdict_method": "parametric",
             "verdict_methods": {"max_lateral_deviation_m": "binomial"},
-            "parametric_families": {"stat_max_N": "gumbel"}}
+            "parametric_families": {"stat_max_N": "lognormal"}}
     r = TableReader(data, "c.toml", "assessment")
     s = read_assessment_settings(r)
     r.finish()
     assert s.method_for("stat_max_N") == "parametric"
     assert s.method_for("max_lateral_deviation_m") == "binomial"
-    assert s.family_for("stat_max_N") == "gumbel" and s.family_for("stat_min_N") == "normal"
+    assert s.family_for("stat_max_N") == "lognormal" and s.family_for("stat_min_N") == "gumbel"
     assert s.family_for("max_head_uplift_m") == ""  # no default family: binomial
     for bad, key in [({"verdict_method": "bayes"}, "assessment.verdict_method"),
                      ({"verdict_methods": {"mean_N": "binomial"}}, "assessment.verdict_methods"),
@@ -282,8 +285,9 @@ def _sequential_store(max_r=40):
                                   max_lateral_deviation_m=0.3 + 0.01 * rng.gumbel(),
                                   max_head_uplift_m=0.1 + 0.005 * rng.gumbel())
                              for _ in range(max_r)]
+    # the force statistics are normal by construction: the normal family for them
     settings = AssessmentSettings(stat_max_limit_N=450.0, verdict_method="parametric",
-                                  parametric_families=GUMBEL_MAXIMA)
+                                  parametric_families=GUMBEL_MAXIMA + NORMAL_FORCES)
     campaign = FakeCampaign(assessment=settings, stopping=FakeStopping("verdict", 10),
                             axes=FakeAxes(max_r))
     return statistics_store(values, campaign=campaign)

@@ -317,7 +317,7 @@ def test_status_dry_run_and_the_estimate_of_jobs_still_needed(files, tmp_path):
 
 # ---------------------------------------------------------------------------- with the real rule
 REAL_RULE = ('[assessment.parametric_families]\nmax_lateral_deviation_m = "normal"\n'
-             'max_head_uplift_m = "normal"\n\n'
+             'max_head_uplift_m = "normal"\nstat_max_N = "normal"\nstat_min_N = "normal"\n\n'
              '[assessment]\nverdict_method = "parametric"\nhead_uplift_reference = "start"\n')
 
 

@@ -56,17 +56,19 @@ def test_quick_crosswind_campaign_is_the_start_of_the_full_one(monkeypatch):
 
 
 def test_attribution_campaign_shares_the_readings_jobs(monkeypatch):
-    """The attribution campaign's default and paper-reading jobs are the readings campaign's jobs
-    at its one point (30 m/s, 25 %): same ids and seeds, so ``--reuse`` of a readings store
-    copies them; its other variants are new jobs under the same seeds."""
+    """The attribution campaign's default, paper-reading and sigma-isotropic jobs are the readings
+    campaign's jobs at its one point (30 m/s, 25 %): same ids and seeds, so ``--reuse`` of a
+    readings store copies them; its other variants are new jobs under the same seeds."""
     r, a = _shipped(monkeypatch, "-readings", "-attribution")
     assert a.fingerprint == r.fingerprint
     readings_jobs = {j.job_id: j for j in expand_jobs(r)}
     mine = expand_jobs(a)
-    shared = [j for j in mine if j.variant in ("default", "paper-reading")]
-    assert len(shared) == 20 and all(readings_jobs[j.job_id] == j for j in shared)
-    others = [j for j in mine if j.variant not in ("default", "paper-reading")]
-    assert len(others) == 30 and not any(j.job_id in readings_jobs for j in others)
+    readings = ("default", "paper-reading", "sigma-isotropic")
+    assert r.variant_names == readings
+    shared = [j for j in mine if j.variant in readings]
+    assert len(shared) == 30 and all(readings_jobs[j.job_id] == j for j in shared)
+    others = [j for j in mine if j.variant not in readings]
+    assert len(others) == 20 and not any(j.job_id in readings_jobs for j in others)
     seeds = {(j.realisation, j.seed) for j in mine}
     assert len(seeds) == a.axes.realisations  # one seed per realisation under every variant
 
