@@ -15,6 +15,7 @@ import re
 import time
 import uuid
 from collections.abc import Iterable, Iterator
+from concurrent.futures import CancelledError
 from typing import Any
 
 from ..errors import ConfigError, RunStopped
@@ -151,7 +152,10 @@ def dask_outcomes(session: DaskSession, context: Any, pending: Iterable[Job],
 def _outcome(future: Any, job: Job, killed_worker: type) -> JobOutcome | None:
     """The job's outcome from a completed future (None if it was cancelled)."""
     if future.status == "finished":
-        return future.result()
+        try:
+            return future.result()
+        except CancelledError:  # finished, but the scheduler was lost before its result came
+            return None
     if future.status == "error":
         exc = future.exception()
         if isinstance(exc, killed_worker):
