@@ -32,6 +32,9 @@ FAMILIES = ("normal", "lognormal", "gumbel")
 def cells() -> list[np.ndarray]:
     """Per cell, a (realisations, statistics) table as a DataFrame."""
     readings = pd.read_csv(DATA / "readings-jobs.csv")
+    # the two readings these figures were taken on (sigma-isotropic's 30/0.25 cell is also in
+    # the attribution file)
+    readings = readings[readings["variant"].isin(["default", "paper-reading"])]
     attribution = pd.read_csv(DATA / "attribution-jobs.csv")
     attribution = attribution[attribution["variant"] != "default"]  # default: in readings
     out = []
@@ -96,6 +99,7 @@ def decided_at_ten() -> None:
     from pantowind.assessment._sequential import prefix_rows
 
     df = pd.read_csv(DATA / "readings-jobs.csv")
+    df = df[df["variant"].isin(["default", "paper-reading"])]  # the 20 cells of the table
     keys = ["stat_max_N", "stat_min_N", "max_lateral_deviation_m", "max_head_uplift_m"]
     stats = [[[{k: float(r[k]) for k in keys}] for _, r in g.sort_values("realisation").iterrows()]
              for _, g in df.groupby(["wind_speed_mps", "turbulence_intensity", "variant"])]

@@ -368,6 +368,9 @@ def full_line_cells() -> list[tuple[str, pd.DataFrame]]:
     """The stored full-line cells of 10 realisations (readings campaign and the non-default
     attribution variants), labelled ``U/I/variant``."""
     readings = pd.read_csv(DATA / "readings-jobs.csv")
+    # the two readings these figures were taken on (sigma-isotropic's 30/0.25 cell is also in
+    # the attribution file)
+    readings = readings[readings["variant"].isin(["default", "paper-reading"])]
     attribution = pd.read_csv(DATA / "attribution-jobs.csv")
     attribution = attribution[attribution["variant"] != "default"]  # same seeds as readings
     out = []
