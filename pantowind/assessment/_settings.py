@@ -189,30 +189,30 @@ def _per_criterion(reader: TableReader, name: str, choices: tuple[str, ...]
     return tuple(sorted(out))
 
 
-#: Settings that go into a campaign's fingerprint only when they differ from their default: the
-#: report applies them (the verdict is made when the report is written; a job's stored statistics
-#: carry the head uplift from every reference), and campaigns written before they existed keep
-#: their fingerprint.
-REPORT_ONLY_DEFAULTS = {
-    "verdict_allowed_share": AssessmentSettings.verdict_allowed_share,
-    "verdict_confidence_level": AssessmentSettings.verdict_confidence_level,
-    "head_uplift_reference": AssessmentSettings.head_uplift_reference,
-    "verdict_method": AssessmentSettings.verdict_method,
-    "verdict_methods": AssessmentSettings.verdict_methods,
-    "parametric_families": AssessmentSettings.parametric_families,
-    "distribution_check_level": AssessmentSettings.distribution_check_level,
-}
+#: Settings that never go into a campaign's fingerprint: they change no job's result, only the
+#: verdict, which the report makes from the stored statistics (a job's statistics carry the head
+#: uplift from every reference). So one store serves every verdict rule: a sequential campaign's
+#: jobs are those of the fixed campaign with the same physics whatever its verdict settings, and
+#: ``pantowind report --assessment`` applies other ones to stored runs.
+REPORT_ONLY = (
+    "verdict_allowed_share",
+    "verdict_confidence_level",
+    "head_uplift_reference",
+    "verdict_method",
+    "verdict_methods",
+    "parametric_families",
+    "distribution_check_level",
+)
 
 
 def fingerprint_form(settings: AssessmentSettings | None) -> Any:
-    """The canonical form of ``settings`` for a campaign fingerprint: every field, except the
-    :data:`REPORT_ONLY_DEFAULTS` at their default."""
+    """The canonical form of ``settings`` for a campaign fingerprint: every field except the
+    :data:`REPORT_ONLY` ones."""
     from dataclasses import asdict
 
     if settings is None:
         return None
     out = {"__type__": type(settings).__name__, **asdict(settings)}
-    for key, default in REPORT_ONLY_DEFAULTS.items():
-        if out.get(key) == default:
-            out.pop(key)
+    for key in REPORT_ONLY:
+        out.pop(key, None)
     return out

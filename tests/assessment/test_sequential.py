@@ -331,15 +331,16 @@ def test_fixed_campaign_keeps_the_fixed_rule():
     assert row["tolerance_bound"] == pytest.approx(jobs.mean() - k * jobs.std(ddof=1), rel=1e-9)
 
 
-def test_verdict_method_settings_enter_the_fingerprint_only_when_set():
+def test_verdict_method_settings_never_enter_the_fingerprint():
     from pantowind.assessment import fingerprint_form
 
     base = fingerprint_form(AssessmentSettings())
     assert not {"verdict_method", "verdict_methods", "parametric_families",
                 "distribution_check_level"} & set(base)
     form = fingerprint_form(AssessmentSettings(verdict_method="parametric",
-                                               parametric_families=GUMBEL_MAXIMA))
-    assert form["verdict_method"] == "parametric" and "parametric_families" in form
+                                               parametric_families=GUMBEL_MAXIMA,
+                                               distribution_check_level=0.1))
+    assert form == base
 
 
 def test_sequential_cell_stopped_by_a_failed_realisation_says_so():

@@ -99,14 +99,18 @@ def test_summary_verdict_columns_per_variant():
     assert np.isnan(summary.loc[summary.statistic == "std_N", "verdict_share_low"]).all()
 
 
-def test_verdict_settings_enter_the_fingerprint_only_when_set():
+def test_verdict_settings_never_enter_the_fingerprint():
     from pantowind.assessment import fingerprint_form
 
     base = fingerprint_form(AssessmentSettings())
     assert "verdict_allowed_share" not in base and "verdict_confidence_level" not in base
     assert base["stat_max_limit_N"] == 350.0 and base["__type__"] == "AssessmentSettings"
-    set_ = fingerprint_form(AssessmentSettings(verdict_allowed_share=0.1))
-    assert set_["verdict_allowed_share"] == 0.1 and "verdict_confidence_level" not in set_
+    set_ = fingerprint_form(AssessmentSettings(verdict_allowed_share=0.1,
+                                               verdict_confidence_level=0.99,
+                                               head_uplift_reference="start"))
+    assert set_ == base
+    # a limit changes the verdict's question, and does enter
+    assert fingerprint_form(AssessmentSettings(stat_max_limit_N=400.0)) != base
 
 
 def test_boxplot_and_exceedance_pages_show_every_variant():

@@ -76,7 +76,8 @@ def test_attribution_campaign_shares_the_readings_jobs(monkeypatch):
 def test_sequential_paper_campaign_has_the_paper_axes_and_the_jobs_of_its_fixed_form(
         monkeypatch, tmp_path):
     """The sequential study: the full campaign's axes (maximum 200), the parametric rule, and
-    the job ids, seeds and fingerprint of the same file without its [stopping] table."""
+    the job ids, seeds and fingerprint of the same file without its [stopping] table, which are
+    those of the fixed full campaign."""
     s, f = _shipped(monkeypatch, "-sequential", "")
     assert (s.axes.mean_speeds, s.axes.turbulence_intensities, s.axes.realisations,
             s.axes.base_seed) == (f.axes.mean_speeds, f.axes.turbulence_intensities, 200,
@@ -91,6 +92,11 @@ def test_sequential_paper_campaign_has_the_paper_axes_and_the_jobs_of_its_fixed_
     assert plain.fingerprint == s.fingerprint
     assert [(j.job_id, j.seed) for j in expand_jobs(plain)] == [
         (j.job_id, j.seed) for j in expand_jobs(s)]
+    # the verdict rule is no part of a job: the fixed campaign (binomial) has the same jobs, so
+    # its store, the quick campaign's and the readings campaign's default reading serve the study
+    assert f.assessment.verdict_method == "binomial" and f.fingerprint == s.fingerprint
+    assert {j.job_id: j.seed for j in expand_jobs(f)} == {
+        j.job_id: j.seed for j in expand_jobs(s)}
 
 
 def test_smoke_sequential_campaign_is_sequential_and_small(monkeypatch):
