@@ -3,9 +3,10 @@
 - binomial: a one-sided confidence sequence for the violating share from Robbins' mixture
   martingale (Robbins 1970; Howard, Ramdas, McAuliffe & Sekhon 2021, "Time-uniform,
   nonparametric, nonasymptotic confidence sequences", Sec. 3): the likelihood ratio of the
-  realisations against the allowed share ``a``, mixed over a uniform prior on the alternative
-  side, is a non-negative supermartingale under every share on the null side, so by Ville's
-  inequality it ever reaches ``1 / alpha`` with probability at most ``alpha``;
+  realisations against the allowed share ``a``, mixed over a prior on the alternative side
+  (uniform, and for "below" half of it at a share of zero), is a non-negative supermartingale
+  under every share on the null side, so by Ville's inequality it ever reaches ``1 / alpha``
+  with probability at most ``alpha``;
 - parametric: the tolerance-bound rule at the looks of :func:`look_schedule`, with the error
   ``alpha`` spent over the looks by the Pocock-type spending function
   ``alpha ln(1 + (e - 1) t)``, ``t = n / max`` (Lan & DeMets 1983), each look's increment used
@@ -37,16 +38,30 @@ RUNNING = "running"
 
 
 # ---------------------------------------------------------------- binomial confidence sequence
+#: Share of the "below" mixture's mass on a violating share of exactly zero (the rest uniform on
+#: [0, a]): a criterion that no realisation violates is the common case, and this mass lets it be
+#: accepted at 68 clean realisations instead of 88 (the fixed-n rule needs 59, a = 5 %, 95 %),
+#: for about 20 more once a violation has been seen (acceptable at 153, 194, 231 instead of 134,
+#: 174, 210 with 1, 2, 3 violations). Any fixed mixture of supermartingales is one, so the choice
+#: moves only when the sequence decides, never its error bound.
+ZERO_SHARE_WEIGHT = 0.5
+
+
 def log_mixture_below(k, n, share):
-    """log of Robbins' mixture martingale for "the violating share is below ``share``": the
-    likelihood of k violations in n under a share q, uniform on [0, share], over that under
-    ``share``. A supermartingale (mean <= 1) under every true share >= ``share``. Arrays
+    """log of the mixture martingale for "the violating share is below ``share``": the
+    likelihood of k violations in n under a share q over that under ``share``, mixed over q with
+    mass :data:`ZERO_SHARE_WEIGHT` at q = 0 and the rest uniform on [0, share] (Robbins'
+    mixture). A supermartingale (mean <= 1) under every true share >= ``share``. Arrays
     broadcast; n = 0 gives 0."""
     k, n, share = np.asarray(k, float), np.asarray(n, float), np.asarray(share, float)
     a, b = k + 1.0, n - k + 1.0
     with np.errstate(divide="ignore"):
         log_int = special.betaln(a, b) + np.log(special.betainc(a, b, share)) - np.log(share)
-    return log_int - _log_lik(k, n, share)
+        log_uniform = log_int - _log_lik(k, n, share)
+        # q = 0: likelihood ratio (1 - share)^-n with no violation, 0 after one
+        log_zero = np.where(k == 0, -n * np.log1p(-share), -np.inf)
+    w = ZERO_SHARE_WEIGHT
+    return np.logaddexp(math.log(w) + log_zero, math.log1p(-w) + log_uniform)
 
 
 def log_mixture_above(k, n, share):

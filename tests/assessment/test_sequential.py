@@ -46,24 +46,38 @@ def _upper(reps: int, alpha: float = ALPHA) -> float:
 # ---------------------------------------------------------------- the confidence sequence
 @pytest.mark.parametrize("k,n,share", [(0, 10, 0.05), (3, 40, 0.05), (12, 50, 0.1), (0, 90, 0.05)])
 def test_robbins_mixture_is_the_integral_of_the_likelihood_ratio(k, n, share):
+    # "below": half the mass at q = 0 (a ratio of (1 - a)^-n without a violation, 0 with one),
+    # half uniform on [0, a]; "above": uniform on [a, 1]
     def ratio(q):
         return (q / share) ** k * ((1 - q) / (1 - share)) ** (n - k)
 
-    below = integrate.quad(ratio, 0, share, epsabs=0, epsrel=1e-10)[0] / share
+    uniform = integrate.quad(ratio, 0, share, epsabs=0, epsrel=1e-10)[0] / share
+    below = 0.5 * ratio(0.0) + 0.5 * uniform
     above = integrate.quad(ratio, share, 1, epsabs=0, epsrel=1e-10)[0] / (1 - share)
     assert math.exp(log_mixture_below(k, n, share)) == pytest.approx(below, rel=1e-7)
     assert math.exp(log_mixture_above(k, n, share)) == pytest.approx(above, rel=1e-7)
 
 
+def test_below_mixture_is_a_martingale_at_the_allowed_share():
+    # its mean over every path of n Bernoulli(a) outcomes is exactly 1 (Ville's inequality then
+    # bounds the chance it ever reaches 1/alpha by alpha)
+    a, n = 0.05, 30
+    k = np.arange(n + 1)
+    paths = sps.binom.pmf(k, n, a)
+    mean = float(np.sum(paths * np.exp(log_mixture_below(k, n, a))))
+    assert mean == pytest.approx(1.0, rel=1e-9)
+
+
 def test_zero_violations_accept_at_the_closed_form_count():
-    # k = 0: the "below" mixture is (1 - (1-a)^(n+1)) / ((n+1) a (1-a)^n); acceptable from the
-    # first n where it reaches 1/alpha
+    # k = 0: the "below" mixture is (1-a)^-n / 2 + (1 - (1-a)^(n+1)) / (2 (n+1) a (1-a)^n);
+    # acceptable from the first n where it reaches 1/alpha
     a = 0.05
     closed = next(n for n in range(1, 500)
-                  if (1 - (1 - a) ** (n + 1)) / ((n + 1) * a * (1 - a) ** n) >= 1 / ALPHA)
+                  if 0.5 * (1 - a) ** -n
+                  + 0.5 * (1 - (1 - a) ** (n + 1)) / ((n + 1) * a * (1 - a) ** n) >= 1 / ALPHA)
     verdicts = [sequential_binomial_verdict(0, n, a, ALPHA) for n in range(1, closed + 1)]
     assert verdicts[-1] == "acceptable" and set(verdicts[:-1]) == {"undecided"}
-    assert closed == 88
+    assert closed == 68
 
 
 @pytest.mark.parametrize("k,n", [(0, 30), (0, 120), (2, 60), (10, 40), (30, 60)])
@@ -193,11 +207,11 @@ def test_cell_decision_parametric_stops_at_the_first_look_with_iso_bounds():
 def test_cell_decision_binomial_running_decided_and_maximum():
     s = AssessmentSettings(stat_max_limit_N=450.0)
     stats = _stream(np.random.default_rng(8), 200)
-    running = cell_decision(stats[:85], s, min_realisations=10, max_realisations=200)
-    assert (running.n_used, running.stop_reason, running.decided) == (85, "running", False)
+    running = cell_decision(stats[:65], s, min_realisations=10, max_realisations=200)
+    assert (running.n_used, running.stop_reason, running.decided) == (65, "running", False)
     done = cell_decision(stats, s, min_realisations=10, max_realisations=200)
-    # no violation anywhere: every criterion acceptable at the first look >= 88
-    assert (done.n_used, done.stop_reason) == (90, "decided")
+    # no violation anywhere: every criterion acceptable at the first look >= 68
+    assert (done.n_used, done.stop_reason) == (70, "decided")
     assert {r["verdict"] for r in done.rows} == {"acceptable"}
     again = cell_decision(stats, s, min_realisations=10, max_realisations=200)
     assert repr(done) == repr(again)  # deterministic (repr: the rows hold NaN)
