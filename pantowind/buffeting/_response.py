@@ -190,15 +190,19 @@ def dof_spectrum(row: np.ndarray, ss: StateSpace, gs: list[np.ndarray], grid: np
     """(n_f,) one-sided PSD [m^2/Hz] at frequencies ``f`` of the DOF ``row @ x_modal`` (I = 1),
     ``G`` interpolated linearly from the spectral ``grid`` (0 outside it: the field's band)."""
     y = row @ ss.p
+    f = np.asarray(f, dtype=float)
     out = np.zeros(f.size)
-    for i, fi in enumerate(f):
-        if not grid[0] <= fi <= grid[-1]:
-            continue  # outside the field's band
-        a = int(np.clip(np.searchsorted(grid, fi) - 1, 0, grid.size - 2))
-        t = (fi - grid[a]) / (grid[a + 1] - grid[a])
-        g = (1 - t) * gs[a] + t * gs[a + 1]
-        yd = y * ss.transfer_diag(fi)
-        out[i] = float(np.real(yd @ g @ np.conj(yd)))
+    inside = np.flatnonzero((f >= grid[0]) & (f <= grid[-1]))  # 0 outside the field's band
+    a = np.clip(np.searchsorted(grid, f[inside]) - 1, 0, grid.size - 2)
+    t = (f[inside] - grid[a]) / (grid[a + 1] - grid[a])
+    # y D(f) [(1 - t) G_a + t G_b] (y D(f))^H, split into the two quadratic forms, so that the
+    # frequencies of one interval share the products with G_a and G_b (matrix-matrix)
+    for j in np.unique(a):
+        sel = np.flatnonzero(a == j)
+        yd = y[None, :] / (2j * np.pi * f[inside[sel], None] - ss.lam[None, :])
+        qa = np.einsum("ij,ij->i", yd @ gs[j], yd.conj()).real
+        qb = np.einsum("ij,ij->i", yd @ gs[j + 1], yd.conj()).real
+        out[inside[sel]] = (1.0 - t[sel]) * qa + t[sel] * qb
     return out
 
 

@@ -27,7 +27,12 @@ from pantowind.buffeting import (
     projected_load_spectra,
     spectral_grid,
 )
-from pantowind.buffeting._response import every_other, refine_grid, streamed_covariances
+from pantowind.buffeting._response import (
+    dof_spectrum,
+    every_other,
+    refine_grid,
+    streamed_covariances,
+)
 from pantowind.catenary import build_model, find_static_state, load_design
 from pantowind.wind import WindSettings
 
@@ -99,6 +104,37 @@ def test_streamed_covariances_against_dense_path(small_system, paired):
     # the cached spectra give the same answer again
     again = streamed_covariances(system, ss, grid, n_half, ss_h, cache)[0]
     np.testing.assert_allclose(again, w, rtol=1e-12, atol=1e-14 * np.abs(w).max())
+
+
+def test_dof_spectrum_against_one_frequency_at_a_time(small_system):
+    """The spectrum of one DOF, evaluated interval by interval with matrix products, against
+    ``|y D(f)|^2``-weighted ``G`` interpolated at each frequency (the definition), at points
+    inside the band, on grid points and outside it; and its integral against the variance of the
+    modal covariance."""
+    system = small_system
+    ss = StateSpace.of(system)
+    grid = refine_grid(spectral_grid(system, 12))
+    gs = projected_load_spectra(system, ss, grid)
+    row = np.zeros(system.n_modes)
+    row[:] = system.phi[system.phi.shape[0] // 3]  # a DOF near a third of the stretch
+    f = np.concatenate([[0.5 * grid[0], grid[-1] * 1.5], grid[[0, 3, -1]],
+                        np.geomspace(grid[0], grid[-1], 97)])
+    out = dof_spectrum(row, ss, gs, grid, f)
+    y = row @ ss.p
+    for fi, si in zip(f, out, strict=True):
+        if not grid[0] <= fi <= grid[-1]:
+            assert si == 0.0
+            continue
+        a = min(max(int(np.searchsorted(grid, fi)) - 1, 0), grid.size - 2)
+        t = (fi - grid[a]) / (grid[a + 1] - grid[a])
+        yd = y / (2j * np.pi * fi - ss.lam)
+        ref = float(np.real(yd @ ((1 - t) * gs[a] + t * gs[a + 1]) @ np.conj(yd)))
+        assert si == pytest.approx(ref, rel=1e-10, abs=1e-14 * abs(ref))
+    # the PSD on a fine grid integrates to the DOF's variance from the closed form
+    fine = np.geomspace(grid[0], grid[-1], 20001)
+    var = np.trapezoid(dof_spectrum(row, ss, gs, grid, fine), fine)
+    cov = np.real(y @ modal_covariance(ss, grid, gs) @ np.conj(y))
+    assert var == pytest.approx(cov, rel=1e-6)  # trapezoid error 3e-8 at this grid
 
 
 def test_refined_grid_keeps_its_points():
