@@ -142,8 +142,9 @@ class StateSpace:
             inv[n:] = np.conj(inv[:n])
         return cls(lam, psi[:n], psi[n:], inv[:, n:], paired)
 
-    def transfer_diag(self, f: float) -> np.ndarray:
-        """(2N,) D(f) = 1 / (2 pi i f - lambda)."""
+    def transfer_diag(self, f: float | np.ndarray) -> np.ndarray:
+        """(2N,) D(f) = 1 / (2 pi i f - lambda) at ``f`` [Hz]; (m, 2N) for an (m, 1) column of
+        frequencies."""
         return 1.0 / (2j * np.pi * f - self.lam)
 
 
@@ -199,7 +200,7 @@ def dof_spectrum(row: np.ndarray, ss: StateSpace, gs: list[np.ndarray], grid: np
     # frequencies of one interval share the products with G_a and G_b (matrix-matrix)
     for j in np.unique(a):
         sel = np.flatnonzero(a == j)
-        yd = y[None, :] / (2j * np.pi * f[inside[sel], None] - ss.lam[None, :])
+        yd = y * ss.transfer_diag(f[inside[sel], None])
         qa = np.einsum("ij,ij->i", yd @ gs[j], yd.conj()).real
         qb = np.einsum("ij,ij->i", yd @ gs[j + 1], yd.conj()).real
         out[inside[sel]] = (1.0 - t[sel]) * qa + t[sel] * qb
