@@ -1,0 +1,103 @@
+"""The sequential paper study against a fixed campaign: verdict table, jobs and run time.
+
+Reads the summary CSVs that ``pantowind report DIR --summary-csv FILE`` writes, one of the
+sequential store and any number of fixed ones (e.g. the quick campaign, 10 realisations per
+cell, under its own binomial rule and under the sequential file's ``[assessment]``), and the
+sequential store's index for the run time of its jobs. Prints one markdown table per (U, I):
+realisations used, stop reason and, per criterion, the sequential verdict with its method and
+the verdict of each fixed summary; then the totals.
+
+    .venv/bin/python benchmarks/study_sequential_paper.py --store runs/cc-seq \\
+        --sequential-summary seq.csv --fixed "n = 10, binomial=quick.csv" \\
+        --fixed "n = 10, parametric=quick-parametric.csv"
+"""
+
+from __future__ import annotations
+
+import argparse
+from pathlib import Path
+
+import pandas as pd
+
+from pantowind.campaign import open_store
+
+CRITERIA = ("stat_max_N", "stat_min_N", "max_lateral_deviation_m", "max_head_uplift_m")
+SHORT = {"acceptable": "acc.", "not acceptable": "NOT acc.", "undecided": "undec."}
+KEY = ["wind_speed_mps", "turbulence_intensity", "variant", "pantograph"]
+
+
+def verdict_rows(path: Path) -> pd.DataFrame:
+    """The criterion rows of a summary CSV, one per (U, I, variant, pantograph, statistic)."""
+    df = pd.read_csv(path)
+    return df[df["statistic"].isin(CRITERIA) & df["verdict"].notna()]
+
+
+def sequential_text(r: pd.Series) -> str:
+    method = r["verdict_method"]
+    if isinstance(r.get("verdict_fallback"), str) and r["verdict_fallback"]:
+        method = "binomial (fallback)"
+    return f"{SHORT.get(r['verdict'], r['verdict'])} ({method})"
+
+
+def cell_table(seq: pd.DataFrame, fixed: dict[str, pd.DataFrame]) -> list[str]:
+    head = ["U (m/s)", "I", "n used", "stop"] + [c for c in CRITERIA]
+    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    for key, cell in seq.groupby(KEY, sort=True):
+        by = cell.set_index("statistic")
+        first = by.iloc[0]
+        cols = [f"{key[0]:g}", f"{key[1]:.0%}", f"{int(first['n_used'])}",
+                str(first["stop_reason"])]
+        for c in CRITERIA:
+            text = sequential_text(by.loc[c]) if c in by.index else "-"
+            for name, df in fixed.items():
+                sel = df[(df[KEY].values == list(key)).all(axis=1) & (df["statistic"] == c)]
+                v = sel["verdict"].iloc[0] if len(sel) else "-"
+                text += f"; {name}: {SHORT.get(v, v)}"
+            cols.append(text)
+        lines.append("| " + " | ".join(cols) + " |")
+    return lines
+
+
+def totals(store_dir: Path) -> list[str]:
+    store = open_store(store_dir)
+    cells = store.cells()
+    index = pd.read_csv(store_dir / "index.csv")
+    done = index[index["status"] == "done"]
+    used = 0
+    used_s = 0.0
+    for c in cells.itertuples(index=False):
+        mine = done[(done["wind_speed_mps"] == c.wind_speed_mps)
+                    & (done["turbulence_intensity"] == c.turbulence_intensity)
+                    & (done["realisation"] < c.n_used)]
+        used += len(mine)
+        used_s += float(mine["elapsed_s"].sum())
+    stopped = int((cells["stop_reason"] != "running").sum())
+    return [
+        f"cells: {len(cells)}, stopped {stopped} "
+        f"({', '.join(f'{k} {v}' for k, v in cells['stop_reason'].value_counts().items())})",
+        f"jobs used by the verdicts: {used} of {len(done)} done in the store",
+        f"job time of the used jobs: {used_s / 3600:.2f} h (sum of elapsed_s); on 2 workers "
+        f"about {used_s / 2 / 3600:.2f} h wall",
+    ]
+
+
+def main() -> None:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--store", type=Path, required=True, help="the sequential campaign's store")
+    ap.add_argument("--sequential-summary", type=Path, required=True,
+                    help="its summary CSV (pantowind report --summary-csv)")
+    ap.add_argument("--fixed", action="append", default=[], metavar="NAME=FILE",
+                    help="a fixed campaign's summary CSV, with the name shown in the table")
+    args = ap.parse_args()
+    fixed = {}
+    for item in args.fixed:
+        name, _, path = item.partition("=")
+        fixed[name] = verdict_rows(Path(path))
+    seq = verdict_rows(args.sequential_summary)
+    print("\n".join(cell_table(seq, fixed)))
+    print()
+    print("\n".join(totals(args.store)))
+
+
+if __name__ == "__main__":
+    main()
