@@ -22,7 +22,6 @@ import pandas as pd
 from pantowind.campaign import open_store
 
 CRITERIA = ("stat_max_N", "stat_min_N", "max_lateral_deviation_m", "max_head_uplift_m")
-SHORT = {"acceptable": "acc.", "not acceptable": "NOT acc.", "undecided": "undec."}
 KEY = ["wind_speed_mps", "turbulence_intensity", "variant", "pantograph"]
 
 
@@ -32,28 +31,40 @@ def verdict_rows(path: Path) -> pd.DataFrame:
     return df[df["statistic"].isin(CRITERIA) & df["verdict"].notna()]
 
 
+CODE = {"acceptable": "A", "not acceptable": "N", "undecided": "U"}
+
+
+def verdict_map(df: pd.DataFrame) -> dict[tuple, str]:
+    """(U, I, variant, pantograph, statistic) -> verdict code."""
+    return {(round(float(r.wind_speed_mps), 6), round(float(r.turbulence_intensity), 6),
+             str(r.variant), int(r.pantograph), r.statistic): CODE.get(r.verdict, str(r.verdict))
+            for r in df.itertuples(index=False)}
+
+
 def sequential_text(r: pd.Series) -> str:
-    method = r["verdict_method"]
-    if isinstance(r.get("verdict_fallback"), str) and r["verdict_fallback"]:
-        method = "binomial (fallback)"
-    return f"{SHORT.get(r['verdict'], r['verdict'])} ({method})"
+    """The sequential verdict with its method: p parametric, b binomial, f binomial fallback."""
+    fallback = isinstance(r.get("verdict_fallback"), str) and bool(r["verdict_fallback"])
+    method = "f" if fallback else ("p" if r["verdict_method"] == "parametric" else "b")
+    return f"{CODE.get(r['verdict'], r['verdict'])} ({method})"
 
 
 def cell_table(seq: pd.DataFrame, fixed: dict[str, pd.DataFrame]) -> list[str]:
-    head = ["U (m/s)", "I", "n used", "stop"] + [c for c in CRITERIA]
-    lines = ["| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
+    """One row per (U, I, variant, pantograph); per criterion the sequential verdict, then the
+    verdict of each fixed summary in the order given."""
+    maps = [verdict_map(df) for df in fixed.values()]
+    head = ["U (m/s)", "I", "n used", "stop"] + list(CRITERIA)
+    lines = [f"criterion cells: sequential verdict (p parametric, b binomial, f binomial "
+             f"fallback) / {' / '.join(fixed)}; A acceptable, N not acceptable, U undecided", "",
+             "| " + " | ".join(head) + " |", "|" + "---|" * len(head)]
     for key, cell in seq.groupby(KEY, sort=True):
         by = cell.set_index("statistic")
         first = by.iloc[0]
+        k = (round(float(key[0]), 6), round(float(key[1]), 6), str(key[2]), int(key[3]))
         cols = [f"{key[0]:g}", f"{key[1]:.0%}", f"{int(first['n_used'])}",
                 str(first["stop_reason"])]
         for c in CRITERIA:
             text = sequential_text(by.loc[c]) if c in by.index else "-"
-            for name, df in fixed.items():
-                sel = df[(df[KEY].values == list(key)).all(axis=1) & (df["statistic"] == c)]
-                v = sel["verdict"].iloc[0] if len(sel) else "-"
-                text += f"; {name}: {SHORT.get(v, v)}"
-            cols.append(text)
+            cols.append(" / ".join([text] + [m.get(k + (c,), "-") for m in maps]))
         lines.append("| " + " | ".join(cols) + " |")
     return lines
 
@@ -91,7 +102,7 @@ def main() -> None:
     args = ap.parse_args()
     fixed = {}
     for item in args.fixed:
-        name, _, path = item.partition("=")
+        name, _, path = item.rpartition("=")
         fixed[name] = verdict_rows(Path(path))
     seq = verdict_rows(args.sequential_summary)
     print("\n".join(cell_table(seq, fixed)))
