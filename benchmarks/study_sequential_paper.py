@@ -34,10 +34,15 @@ def verdict_rows(path: Path) -> pd.DataFrame:
 CODE = {"acceptable": "A", "not acceptable": "N", "undecided": "U"}
 
 
+def cell_key(u: float, i: float, variant: str, pantograph: int) -> tuple:
+    """A (U, I, variant, pantograph) key that compares equal across CSVs."""
+    return round(float(u), 6), round(float(i), 6), str(variant), int(pantograph)
+
+
 def verdict_map(df: pd.DataFrame) -> dict[tuple, str]:
     """(U, I, variant, pantograph, statistic) -> verdict code."""
-    return {(round(float(r.wind_speed_mps), 6), round(float(r.turbulence_intensity), 6),
-             str(r.variant), int(r.pantograph), r.statistic): CODE.get(r.verdict, str(r.verdict))
+    return {cell_key(r.wind_speed_mps, r.turbulence_intensity, r.variant, r.pantograph)
+            + (r.statistic,): CODE.get(r.verdict, str(r.verdict))
             for r in df.itertuples(index=False)}
 
 
@@ -59,7 +64,7 @@ def cell_table(seq: pd.DataFrame, fixed: dict[str, pd.DataFrame]) -> list[str]:
     for key, cell in seq.groupby(KEY, sort=True):
         by = cell.set_index("statistic")
         first = by.iloc[0]
-        k = (round(float(key[0]), 6), round(float(key[1]), 6), str(key[2]), int(key[3]))
+        k = cell_key(*key)
         cols = [f"{key[0]:g}", f"{key[1]:.0%}", f"{int(first['n_used'])}",
                 str(first["stop_reason"])]
         for c in CRITERIA:
@@ -70,23 +75,21 @@ def cell_table(seq: pd.DataFrame, fixed: dict[str, pd.DataFrame]) -> list[str]:
 
 
 def totals(store_dir: Path) -> list[str]:
+    """Cells stopped, jobs the verdicts use (realisations below each cell's ``n_used``) and
+    their summed job time."""
     store = open_store(store_dir)
     cells = store.cells()
-    index = pd.read_csv(store_dir / "index.csv")
-    done = index[index["status"] == "done"]
-    used = 0
-    used_s = 0.0
-    for c in cells.itertuples(index=False):
-        mine = done[(done["wind_speed_mps"] == c.wind_speed_mps)
-                    & (done["turbulence_intensity"] == c.turbulence_intensity)
-                    & (done["realisation"] < c.n_used)]
-        used += len(mine)
-        used_s += float(mine["elapsed_s"].sum())
+    jobs = store.jobs().merge(cells[["wind_speed_mps", "turbulence_intensity", "variant",
+                                     "n_used"]], on=["wind_speed_mps", "turbulence_intensity",
+                                                     "variant"])
+    done = jobs[jobs["status"] == "done"]
+    used = done[done["realisation"] < done["n_used"]]
+    used_s = float(used["elapsed_s"].sum())
     stopped = int((cells["stop_reason"] != "running").sum())
     return [
         f"cells: {len(cells)}, stopped {stopped} "
         f"({', '.join(f'{k} {v}' for k, v in cells['stop_reason'].value_counts().items())})",
-        f"jobs used by the verdicts: {used} of {len(done)} done in the store",
+        f"jobs used by the verdicts: {len(used)} of {len(done)} done in the store",
         f"job time of the used jobs: {used_s / 3600:.2f} h (sum of elapsed_s); on 2 workers "
         f"about {used_s / 2 / 3600:.2f} h wall",
     ]
