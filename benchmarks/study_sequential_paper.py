@@ -3,7 +3,7 @@
 Reads the summary CSVs that ``pantowind report DIR --summary-csv FILE`` writes, one of the
 sequential store and any number of fixed ones (e.g. the quick campaign, 10 realisations per
 cell, under its own binomial rule and under the sequential file's ``[assessment]``), and the
-sequential store's index for the run time of its jobs. Prints one markdown table per (U, I):
+sequential store's jobs for their run time. Prints one markdown table with a row per (U, I):
 realisations used, stop reason and, per criterion, the sequential verdict with its method and
 the verdict of each fixed summary; then the totals.
 
@@ -19,19 +19,18 @@ from pathlib import Path
 
 import pandas as pd
 
+from pantowind.assessment import CRITERION_STATISTICS as CRITERIA
 from pantowind.campaign import open_store
 
-CRITERIA = ("stat_max_N", "stat_min_N", "max_lateral_deviation_m", "max_head_uplift_m")
-KEY = ["wind_speed_mps", "turbulence_intensity", "variant", "pantograph"]
+CELL = ["wind_speed_mps", "turbulence_intensity", "variant"]
+KEY = CELL + ["pantograph"]
+CODE = {"acceptable": "A", "not acceptable": "N", "undecided": "U"}
 
 
 def verdict_rows(path: Path) -> pd.DataFrame:
     """The criterion rows of a summary CSV, one per (U, I, variant, pantograph, statistic)."""
     df = pd.read_csv(path)
     return df[df["statistic"].isin(CRITERIA) & df["verdict"].notna()]
-
-
-CODE = {"acceptable": "A", "not acceptable": "N", "undecided": "U"}
 
 
 def cell_key(u: float, i: float, variant: str, pantograph: int) -> tuple:
@@ -79,9 +78,7 @@ def totals(store_dir: Path) -> list[str]:
     their summed job time."""
     store = open_store(store_dir)
     cells = store.cells()
-    jobs = store.jobs().merge(cells[["wind_speed_mps", "turbulence_intensity", "variant",
-                                     "n_used"]], on=["wind_speed_mps", "turbulence_intensity",
-                                                     "variant"])
+    jobs = store.jobs().merge(cells[CELL + ["n_used"]], on=CELL)
     done = jobs[jobs["status"] == "done"]
     used = done[done["realisation"] < done["n_used"]]
     used_s = float(used["elapsed_s"].sum())
